@@ -1,0 +1,397 @@
+"""Typed configuration of a simulation: dataclasses with the paper's values as defaults.
+
+Every case is a small YAML file that overrides some of these defaults; :func:`load_config` reads it with
+``pydrake.common.yaml.yaml_load_typed`` and :meth:`Config.validate` refuses bad values early, naming the
+field.  Units are in the field names (``_s``, ``_px``, ``_N``, ``_Nm``, ``_m``) or docstrings.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.systems.analysis import SimulatorConfig
+
+#: Names of the controllers that :func:`drake_vsadmit.diagram.build_diagram` knows.
+CONTROLLERS = ("ltasmc",)
+
+N_FEATURES = 8  # 4 image points, (u, v) each
+
+
+def _vec(value: float, n: int) -> list[float]:
+    return [float(value)] * n
+
+
+class ConfigError(ValueError):
+    """A configuration value is invalid; the message names the field and what is allowed."""
+
+
+@dataclass
+class RobotConfig:
+    """The arm: URDF and named frames (paper-notes 17)."""
+
+    #: URDF path; relative paths are resolved against the repository's ``urdf/`` folder.
+    urdf: str = "sd7_700.urdf"
+    base_frame: str = "base_link"
+    tool_tip_frame: str = "tool_tip"
+    camera_frame: str = "camera"
+    #: Weld joint between flange and tool whose reaction force the wrist force sensor reads.
+    force_sensor_joint: str = "ft_sensor"
+    #: Initial joint positions q(0) [rad] (paper Section 5.1) and velocities [rad/s].
+    q0_rad: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0, -1.4708, 0.5236])
+    v0_rad_per_s: list[float] = field(default_factory=lambda: _vec(0.0, 6))
+
+
+@dataclass
+class CameraConfig:
+    """Eye-in-hand pinhole camera and the four world point features (paper Section 5.1)."""
+
+    #: Focal length in pixels: 10 mm at 100 px/mm.
+    focal_length_px: float = 1000.0
+    principal_point_px: list[float] = field(default_factory=lambda: [512.0, 512.0])
+    image_size_px: list[int] = field(default_factory=lambda: [1024, 1024])
+    #: Sampling period [s] (paper-notes 21: 1 kHz by default); measurements are held between samples.
+    sample_period_s: float = 1e-3
+    #: Standard deviation of the Gaussian pixel noise [px] (paper-notes 15: 0.025 px in Case 3).
+    pixel_noise_std_px: float = 0.0
+    #: The features A1..A4 in world [m], one [x, y, z] per point.
+    features_W_m: list[list[float]] = field(
+        default_factory=lambda: [
+            [0.55, 0.05, 0.3],
+            [0.55, -0.05, 0.3],
+            [0.45, -0.05, 0.3],
+            [0.45, 0.05, 0.3],
+        ]
+    )
+
+
+@dataclass
+class SurfaceConfig:
+    """The compliant plane (paper Section 5.1, eq. 16): a finite box patch whose top is the contact plane."""
+
+    #: Centre of the patch's top face [m] (the plane is z = top_center_W_m[2]).
+    top_center_W_m: list[float] = field(default_factory=lambda: [0.3, 0.0, 0.4])
+    #: Box size [m] along x, y, z.
+    size_m: list[float] = field(default_factory=lambda: [0.4, 0.4, 0.02])
+    #: Effective normal stiffness K_e [N/m] of tool and surface together (series combination).
+    stiffness_N_per_m: float = 1.0e4
+    #: Effective normal damping D_e [N s/m], realised as Hunt-Crossley dissipation D_e / F_ref at the
+    #: operating force F_ref (docs/modelling.md, "Contact").
+    damping_N_s_per_m: float = 0.57
+    damping_reference_force_N: float = 10.0
+    #: Coulomb friction of the surface (the tool's is 0 in the URDF; Drake combines them).
+    friction: float = 0.0
+
+
+@dataclass
+class ForceSensorConfig:
+    """Wrist force sensor: scalar normal force F_n >= 0 on the plane (paper-notes 7)."""
+
+    sample_period_s: float = 1e-3
+    #: Standard deviation of the Gaussian force noise [N] (paper-notes 15: 0.025 N in Case 3).
+    noise_std_N: float = 0.0
+
+
+@dataclass
+class TrajectoryConfig:
+    """Desired tool-tip path p_d(t) (eqs. 52-53) and force command F_d(t) (Section 5.2)."""
+
+    #: End of the approach (eq. 52) [s]; p_d then holds until hold_end_s.
+    approach_end_s: float = 2.0
+    hold_end_s: float = 3.0
+    #: Approach target [m]; eq. 52 adds approach_cubic_m_per_s3 * (approach_end_s - t)^3 to z.
+    approach_target_W_m: list[float] = field(default_factory=lambda: [0.3, 0.05, 0.4005])
+    approach_cubic_m_per_s3: float = 1.0 / 80.0
+    #: Circle of eq. 53: centre [m], radius [m], angular rate [rad/s]; x = cx + R sin(w (t - t_h)),
+    #: y = cy + R cos(w (t - t_h)), z = cz.
+    circle_center_W_m: list[float] = field(default_factory=lambda: [0.3, 0.0, 0.4])
+    circle_radius_m: float = 0.05
+    circle_rate_rad_per_s: float = 0.5
+    #: Force command [N], switched on at force_start_s (paper-notes 12).
+    force_N: float = 10.0
+    force_start_s: float = 3.0
+
+
+@dataclass
+class AdmittanceConfig:
+    """Vision-admittance reference (eqs. 18-22 as paper-notes 4-6 decide).
+
+    Along the surface normal: B_a ë_p + D_a ė_p + K_a e_p = k_p e_f + k_j ∫ e_f, with K_a = K_e / rho.
+    rho = 1 is the paper's literal stiffness (admittance = environment, K_a = K_e); the default rho = 200 is
+    calibrated to the paper's force convergence (time constant (1/rho + k_p)/k_j = 0.31 s).  D_a and B_a
+    are not the environment's D_e = 0.57 and B_e = 0.001: with those the closed force loop has poles at
+    -283 ± 410j rad/s, which the 1 kHz sampled loop with its 2-3 ms of latency cannot follow (it bounces
+    off the surface); D_a = 10, B_a = 0.1 put them at -61, -35 and -3.7 rad/s (docs/modelling.md).
+    The literal D_e, B_e remain available through these two fields.
+    """
+
+    rho: float = 200.0
+    damping_N_s_per_m: float = 10.0
+    inertia_kg: float = 0.1
+    k_p: float = 0.02
+    k_j: float = 0.08
+    #: "exact": project the reference tool pose p_d + e_p; "first_order": e_s = L_s e_p (paper's reading).
+    feature_mapping: str = "exact"
+    sample_period_s: float = 1e-3
+
+
+@dataclass
+class AuxiliaryDynamicsConfig:
+    """Auxiliary dynamic model (eqs. 23-28): one h1, h2 per image feature."""
+
+    h1: list[float] = field(default_factory=lambda: _vec(13.0, N_FEATURES))
+    h2: list[float] = field(default_factory=lambda: _vec(50.0, N_FEATURES))
+
+
+@dataclass
+class LTASMCConfig:
+    """LT adaptive sliding-mode controller (eqs. 29-35), one gain per image feature."""
+
+    lambda_: list[float] = field(default_factory=lambda: _vec(5.0, N_FEATURES))
+    phi: list[float] = field(default_factory=lambda: _vec(10.0, N_FEATURES))
+    mu: list[float] = field(default_factory=lambda: _vec(200.0, N_FEATURES))
+    k0: list[float] = field(default_factory=lambda: _vec(0.0, N_FEATURES))
+    #: Use the auxiliary dynamic model's states in e_c and v (False: xi treated as 0).
+    use_auxiliary_dynamics: bool = True
+    control_period_s: float = 1e-3
+    #: Relative inertia error of the controller's model: M_hat = M + delta * diag(M) (eq. 54).
+    inertia_uncertainty: float = 0.0
+
+
+@dataclass
+class SaturationConfig:
+    """Actuator saturation (eq. 2) and the unknown torque disturbance tau_d (paper-notes 15)."""
+
+    enabled: bool = False
+    tau_max_Nm: list[float] = field(default_factory=lambda: _vec(8.0, 6))
+    tau_min_Nm: list[float] = field(default_factory=lambda: _vec(-8.0, 6))
+    #: tau_d = fraction * |sat(tau)| * N(0, 1), drawn per joint per control tick (0.01 in Case 3).
+    disturbance_fraction: float = 0.0
+
+
+def _default_simulator() -> SimulatorConfig:
+    return SimulatorConfig(
+        integration_scheme="runge_kutta3",
+        accuracy=1e-4,
+        max_step_size=1e-3,
+        use_error_control=True,
+        target_realtime_rate=0.0,
+        publish_every_time_step=False,
+    )
+
+
+@dataclass
+class SimulationConfig:
+    duration_s: float = 20.0
+    simulator: SimulatorConfig = field(default_factory=_default_simulator)
+
+
+@dataclass
+class Config:
+    """Everything one simulation needs.  ``seed`` feeds every random draw."""
+
+    case: str = "case1"
+    controller: str = "ltasmc"
+    seed: int = 0
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    surface: SurfaceConfig = field(default_factory=SurfaceConfig)
+    force_sensor: ForceSensorConfig = field(default_factory=ForceSensorConfig)
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
+    auxiliary_dynamics: AuxiliaryDynamicsConfig = field(default_factory=AuxiliaryDynamicsConfig)
+    ltasmc: LTASMCConfig = field(default_factory=LTASMCConfig)
+    saturation: SaturationConfig = field(default_factory=SaturationConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+    def validate(self) -> "Config":
+        """Raise :class:`ConfigError` naming the first invalid field; return self when all is well."""
+        _validate(self)
+        return self
+
+    def admittance_stiffness_N_per_m(self) -> float:
+        """K_a = K_e / rho."""
+        return self.surface.stiffness_N_per_m / self.admittance.rho
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Validation
+
+
+def _require(cond: bool, name: str, value: object, allowed: str) -> None:
+    if not cond:
+        raise ConfigError(f"invalid configuration: {name} = {value!r}; allowed: {allowed}")
+
+
+def _finite(x: object) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x))
+
+
+def _positive(name: str, x: float) -> None:
+    _require(_finite(x) and x > 0, name, x, "a finite number > 0")
+
+
+def _nonnegative(name: str, x: float) -> None:
+    _require(_finite(x) and x >= 0, name, x, "a finite number >= 0")
+
+
+def _vector(name: str, v: list, n: int | None, positive: bool = False, nonneg: bool = False) -> None:
+    _require(isinstance(v, list), name, v, "a list of numbers")
+    if n is not None:
+        _require(len(v) == n, name, v, f"a list of exactly {n} numbers (got {len(v)})")
+    for i, x in enumerate(v):
+        if positive:
+            _positive(f"{name}[{i}]", x)
+        elif nonneg:
+            _nonnegative(f"{name}[{i}]", x)
+        else:
+            _require(_finite(x), f"{name}[{i}]", x, "a finite number")
+
+
+def _validate(c: Config) -> None:
+    _require(c.controller in CONTROLLERS, "controller", c.controller, f"one of {list(CONTROLLERS)}")
+    _require(isinstance(c.seed, int) and c.seed >= 0, "seed", c.seed, "an integer >= 0")
+    r = c.robot
+    _vector("robot.q0_rad", r.q0_rad, None)
+    _vector("robot.v0_rad_per_s", r.v0_rad_per_s, len(r.q0_rad))
+    cam = c.camera
+    _positive("camera.focal_length_px", cam.focal_length_px)
+    _vector("camera.principal_point_px", cam.principal_point_px, 2)
+    _vector("camera.image_size_px", cam.image_size_px, 2, positive=True)
+    _positive("camera.sample_period_s", cam.sample_period_s)
+    _nonnegative("camera.pixel_noise_std_px", cam.pixel_noise_std_px)
+    _require(
+        len(cam.features_W_m) == N_FEATURES // 2,
+        "camera.features_W_m",
+        cam.features_W_m,
+        f"exactly {N_FEATURES // 2} points [x, y, z]",
+    )
+    for i, p in enumerate(cam.features_W_m):
+        _vector(f"camera.features_W_m[{i}]", p, 3)
+    s = c.surface
+    _vector("surface.top_center_W_m", s.top_center_W_m, 3)
+    _vector("surface.size_m", s.size_m, 3, positive=True)
+    _positive("surface.stiffness_N_per_m", s.stiffness_N_per_m)
+    _nonnegative("surface.damping_N_s_per_m", s.damping_N_s_per_m)
+    _positive("surface.damping_reference_force_N", s.damping_reference_force_N)
+    _nonnegative("surface.friction", s.friction)
+    _positive("force_sensor.sample_period_s", c.force_sensor.sample_period_s)
+    _nonnegative("force_sensor.noise_std_N", c.force_sensor.noise_std_N)
+    t = c.trajectory
+    _positive("trajectory.approach_end_s", t.approach_end_s)
+    _require(
+        _finite(t.hold_end_s) and t.hold_end_s >= t.approach_end_s,
+        "trajectory.hold_end_s",
+        t.hold_end_s,
+        "a number >= trajectory.approach_end_s",
+    )
+    _vector("trajectory.approach_target_W_m", t.approach_target_W_m, 3)
+    _require(
+        _finite(t.approach_cubic_m_per_s3),
+        "trajectory.approach_cubic_m_per_s3",
+        t.approach_cubic_m_per_s3,
+        "a finite number",
+    )
+    _vector("trajectory.circle_center_W_m", t.circle_center_W_m, 3)
+    _nonnegative("trajectory.circle_radius_m", t.circle_radius_m)
+    _require(
+        _finite(t.circle_rate_rad_per_s), "trajectory.circle_rate_rad_per_s", t.circle_rate_rad_per_s, "a finite number"
+    )
+    _nonnegative("trajectory.force_N", t.force_N)
+    _nonnegative("trajectory.force_start_s", t.force_start_s)
+    a = c.admittance
+    _positive("admittance.rho", a.rho)
+    _positive("admittance.damping_N_s_per_m", a.damping_N_s_per_m)
+    _positive("admittance.inertia_kg", a.inertia_kg)
+    _nonnegative("admittance.k_p", a.k_p)
+    _nonnegative("admittance.k_j", a.k_j)
+    _require(
+        a.feature_mapping in ("exact", "first_order"),
+        "admittance.feature_mapping",
+        a.feature_mapping,
+        "'exact' or 'first_order'",
+    )
+    _positive("admittance.sample_period_s", a.sample_period_s)
+    adm = c.auxiliary_dynamics
+    _vector("auxiliary_dynamics.h1", adm.h1, N_FEATURES, positive=True)
+    _vector("auxiliary_dynamics.h2", adm.h2, N_FEATURES, positive=True)
+    lt = c.ltasmc
+    _vector("ltasmc.lambda_", lt.lambda_, N_FEATURES, positive=True)
+    _vector("ltasmc.phi", lt.phi, N_FEATURES, positive=True)
+    _vector("ltasmc.mu", lt.mu, N_FEATURES, positive=True)
+    _vector("ltasmc.k0", lt.k0, N_FEATURES, nonneg=True)
+    _positive("ltasmc.control_period_s", lt.control_period_s)
+    _require(
+        _finite(lt.inertia_uncertainty) and lt.inertia_uncertainty > -1.0,
+        "ltasmc.inertia_uncertainty",
+        lt.inertia_uncertainty,
+        "a finite number > -1",
+    )
+    sat = c.saturation
+    _vector("saturation.tau_max_Nm", sat.tau_max_Nm, len(r.q0_rad))
+    _vector("saturation.tau_min_Nm", sat.tau_min_Nm, len(r.q0_rad))
+    for i, (lo, hi) in enumerate(zip(sat.tau_min_Nm, sat.tau_max_Nm, strict=True)):
+        _require(lo < hi, f"saturation.tau_min_Nm[{i}]", lo, f"a number < saturation.tau_max_Nm[{i}] = {hi}")
+    _nonnegative("saturation.disturbance_fraction", sat.disturbance_fraction)
+    _positive("simulation.duration_s", c.simulation.duration_s)
+    sim = c.simulation.simulator
+    _positive("simulation.simulator.accuracy", sim.accuracy)
+    _positive("simulation.simulator.max_step_size", sim.max_step_size)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# YAML in and out
+
+#: Folder of the case files shipped with the repository.
+CASES_DIR = Path(__file__).resolve().parent.parent / "cases"
+
+
+def case_path(case: str | int) -> Path:
+    """Path of a shipped case file: ``1`` or ``"case1"`` -> ``cases/case1.yaml``; other strings are paths."""
+    name = str(case)
+    if name.isdigit():
+        name = f"case{name}"
+    candidate = CASES_DIR / f"{name}.yaml"
+    if candidate.exists():
+        return candidate
+    path = Path(name)
+    if path.exists():
+        return path
+    known = sorted(p.stem for p in CASES_DIR.glob("*.yaml"))
+    raise ConfigError(f"unknown case {case!r}: neither {candidate} nor {path} exists; shipped cases: {known}")
+
+
+def load_config(filename: str | Path | None = None, data: str | None = None) -> Config:
+    """Load a :class:`Config` from a YAML file or string over the paper's defaults, and validate it."""
+    try:
+        if filename is not None:
+            config = yaml_load_typed(schema=Config, filename=str(filename), defaults=Config())
+        elif data is not None:
+            config = yaml_load_typed(schema=Config, data=data, defaults=Config())
+        else:
+            config = Config()
+    except RuntimeError as e:  # unknown fields, wrong types
+        where = filename if filename is not None else "<yaml string>"
+        raise ConfigError(f"cannot load configuration from {where}: {e}") from e
+    return config.validate()
+
+
+def dump_config(config: Config) -> str:
+    """The resolved configuration as YAML (what ``vsadmit run`` writes to ``config.yaml``)."""
+    return yaml_dump_typed(config)
+
+
+def replace(config: Config, **changes: object) -> Config:
+    """A deep copy of ``config`` with dotted-path changes, e.g. ``replace(c, **{"admittance.rho": 1.0})``."""
+    new = yaml_load_typed(schema=Config, data=dump_config(config), defaults=Config())
+    for dotted, value in changes.items():
+        *parents, leaf = dotted.split(".")
+        obj = new
+        for p in parents:
+            obj = getattr(obj, p)
+        known = [f.name for f in dataclasses.fields(obj)] if dataclasses.is_dataclass(obj) else dir(obj)
+        if leaf not in known:
+            raise ConfigError(f"unknown configuration field {dotted!r}")
+        setattr(obj, leaf, value)
+    return new.validate()

@@ -1,0 +1,1 @@
+"""Plain mathematics, no Drake systems: camera projection and the desired trajectory."""

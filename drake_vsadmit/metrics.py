@@ -1,0 +1,99 @@
+"""Metrics of a run, as functions of its time series (definitions also in docs/modelling.md, "Metrics")."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_vsadmit.config import Config
+
+#: Window of the steady-state metrics [s]: after the t = 3 s transient has died out (paper-notes 12).
+STEADY_WINDOW_S = (5.0, 20.0)
+POSITION_TOLERANCE_M = 1e-3
+IMAGE_TOLERANCE_PX = 1.0
+
+
+def settling_time(t: np.ndarray, error: np.ndarray, tolerance: float, window: tuple[float, float]) -> float:
+    """First time in ``window`` after which ``error`` stays below ``tolerance`` until the window ends.
+
+    NaN if the error is not below the tolerance at the end of the window (or the window is empty).
+    """
+    mask = (t >= window[0]) & (t < window[1])
+    tw, ew = t[mask], error[mask]
+    if len(tw) == 0 or not ew[-1] < tolerance:
+        return math.nan
+    above = np.nonzero(~(ew < tolerance))[0]
+    return float(tw[0] if len(above) == 0 else tw[above[-1] + 1])
+
+
+def feature_rms_error_px(s: np.ndarray, s_ref: np.ndarray) -> np.ndarray:
+    """RMS over the points of the per-point pixel distance: sqrt(mean_i (Δu_i² + Δv_i²)) per sample."""
+    d = np.asarray(s) - np.asarray(s_ref)
+    return np.sqrt(2.0 * np.mean(d**2, axis=1))
+
+
+def _window(t: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    return (t >= window[0]) & (t <= window[1])
+
+
+def _max(x: np.ndarray) -> float:
+    return float(np.max(x)) if len(x) else math.nan
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else math.nan
+
+
+def torque_total_variation(t: np.ndarray, tau: np.ndarray) -> float:
+    """Σ_k ||τ_{k+1} - τ_k||₁ / (t_end - t_start) [Nm/s]: chattering as total variation per second."""
+    if len(t) < 2:
+        return math.nan
+    return float(np.sum(np.abs(np.diff(tau, axis=0))) / (t[-1] - t[0]))
+
+
+def saturated_fraction(tau_cmd: np.ndarray, tau_min: np.ndarray, tau_max: np.ndarray) -> float:
+    """Fraction of control ticks at which at least one joint's command lies outside its bounds."""
+    outside = np.any((tau_cmd > tau_max) | (tau_cmd < tau_min), axis=1)
+    return float(np.mean(outside)) if len(outside) else math.nan
+
+
+def joint_limit_margin_rad(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    """Smallest distance of any joint to its URDF position limit over the run (negative: violated)."""
+    return float(np.min(np.minimum(q - lower, upper - q)))
+
+
+def compute_metrics(
+    ts: dict[str, np.ndarray],
+    config: Config,
+    steady_window: tuple[float, float] = STEADY_WINDOW_S,
+) -> dict[str, float]:
+    """The metrics of ``vsadmit run``'s metrics.json (without the run statistics)."""
+    t = ts["t"]
+    approach = (0.0, config.trajectory.hold_end_s)
+    e_pos = np.linalg.norm(ts["p_tool"] - ts["p_d"], axis=1)
+    e_img = feature_rms_error_px(ts["s_true"], ts["s_d"])
+    w = _window(t, steady_window)
+    n = np.array([0.0, 0.0, 1.0])
+    d = ts["p_tool"] - ts["p_d"]
+    tangential = np.linalg.norm(d - np.outer(d @ n, n), axis=1)
+    f_err = ts["F_n"] - ts["F_d"]
+    sat = config.saturation
+    nj = ts["tau_cmd"].shape[1]
+    lo = np.asarray(sat.tau_min_Nm) if sat.enabled else np.full(nj, -np.inf)
+    hi = np.asarray(sat.tau_max_Nm) if sat.enabled else np.full(nj, np.inf)
+    return {
+        "convergence_time_s": settling_time(t, e_pos, POSITION_TOLERANCE_M, approach),
+        "image_convergence_time_s": settling_time(t, e_img, IMAGE_TOLERANCE_PX, approach),
+        "max_force_error_N": _max(np.abs(f_err[w])),
+        "rms_force_error_N": _rms(f_err[w]),
+        "max_tangential_error_m": _max(tangential[w]),
+        "rms_tangential_error_m": _rms(tangential[w]),
+        "max_error_vs_reference_m": _max(np.linalg.norm(ts["p_tool"][w] - ts["p_r"][w], axis=1)),
+        "torque_total_variation_Nm_per_s": torque_total_variation(t[w], ts["tau_cmd"][w]) if w.sum() > 1 else math.nan,
+        "max_abs_torque_Nm": float(np.max(np.abs(ts["tau_cmd"]))),
+        "saturated_fraction": saturated_fraction(ts["tau_cmd"], lo, hi),
+        "final_force_error_N": float(abs(f_err[-1])),
+        "steady_window_start_s": float(steady_window[0]),
+        "steady_window_end_s": float(min(steady_window[1], t[-1])),
+    }

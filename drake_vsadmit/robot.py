@@ -1,0 +1,316 @@
+"""The arm and the compliant surface in a MultibodyPlant, and the controller's own model of the arm.
+
+``add_robot_and_surface`` builds what is simulated: a continuous (time_step = 0) plant with point contact
+between the tool ball and a box patch whose top is the contact plane.  ``ArmModel`` is the separate plant
+copy a controller uses for M, C q̇, g, Jacobians and the feature Jacobian J_s, so that a perturbed model
+(Case 3, eq. 54) never touches the simulated plant.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Box, ProximityProperties, SceneGraph
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlantSceneGraph,
+    ContactModel,
+    CoulombFriction,
+    MultibodyPlant,
+)
+from pydrake.multibody.tree import Frame, JacobianWrtVariable, ModelInstanceIndex
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_vsadmit.config import Config, ConfigError, RobotConfig, SurfaceConfig
+from drake_vsadmit.geometry.camera import (
+    PinholeIntrinsics,
+    back_project,
+    interaction_matrix,
+    point_acceleration_in_camera,
+    point_velocity_in_camera,
+    project_with_derivatives,
+)
+
+#: The repository's URDF folder.
+URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+
+
+def resolve_urdf(path: str) -> Path:
+    """A URDF path from the configuration: absolute, or relative to the repository's ``urdf/`` folder."""
+    p = Path(path)
+    for candidate in (p, URDF_DIR / p):
+        if candidate.is_file():
+            return candidate.resolve()
+    raise ConfigError(f"robot.urdf = {path!r}: no such file (looked at {p} and {URDF_DIR / p})")
+
+
+def add_arm(plant: MultibodyPlant, cfg: RobotConfig) -> ModelInstanceIndex:
+    """Parse the arm's URDF into ``plant`` and weld its base frame to the world."""
+    (instance,) = Parser(plant).AddModels(str(resolve_urdf(cfg.urdf)))
+    for name in (cfg.base_frame, cfg.tool_tip_frame, cfg.camera_frame):
+        if not plant.HasFrameNamed(name, instance):
+            raise ConfigError(f"the URDF {cfg.urdf} has no frame named {name!r}")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(cfg.base_frame, instance))
+    return instance
+
+
+def check_joint_count(plant: MultibodyPlant, cfg: RobotConfig) -> None:
+    if plant.num_positions() != len(cfg.q0_rad) or plant.num_actuators() != plant.num_velocities():
+        raise ConfigError(
+            f"robot.q0_rad has {len(cfg.q0_rad)} entries but the arm has {plant.num_positions()} positions "
+            f"and {plant.num_actuators()} actuators for {plant.num_velocities()} velocities (each joint needs "
+            "one actuator)"
+        )
+
+
+@dataclass(frozen=True)
+class RobotHandles:
+    """What the builder needs to know of the simulated plant."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    arm: ModelInstanceIndex
+    tool_tip_frame: Frame
+    camera_frame: Frame
+    force_sensor_joint_index: int
+    #: Tool body carried by the force sensor weld and its mass properties (for payload compensation).
+    tool_body_index: int
+    tool_mass_kg: float
+    p_BoBcm_B: np.ndarray
+    #: The surface's outward normal in world (the plane's +z).
+    n_W: np.ndarray
+    plane_height_m: float
+
+
+def _tool_contact_properties(plant: MultibodyPlant, scene_graph: SceneGraph, body) -> tuple[float, float]:
+    inspector = scene_graph.model_inspector()
+    ids = plant.GetCollisionGeometriesForBody(body)
+    if len(ids) != 1:
+        raise ConfigError(f"the tool body {body.name()!r} must have exactly one collision geometry, has {len(ids)}")
+    props = inspector.GetProximityProperties(ids[0])
+    try:
+        k = props.GetProperty("material", "point_contact_stiffness")
+        d = props.GetProperty("material", "hunt_crossley_dissipation")
+    except RuntimeError as e:
+        raise ConfigError(
+            f"the tool's collision geometry must set drake:point_contact_stiffness and "
+            f"drake:hunt_crossley_dissipation explicitly (Drake would fill them from defaults): {e}"
+        ) from e
+    return float(k), float(d)
+
+
+def surface_material(cfg: SurfaceConfig, k_tool: float, d_tool: float) -> tuple[float, float]:
+    """Stiffness and Hunt-Crossley dissipation of the surface geometry such that, combined with the tool's
+    (Drake: k = k1 k2 / (k1 + k2), d = (k2 d1 + k1 d2) / (k1 + k2)), the contact has K_e and
+    d = D_e / F_ref."""
+    K_e = cfg.stiffness_N_per_m
+    if not K_e < k_tool:
+        raise ConfigError(
+            f"surface.stiffness_N_per_m = {K_e} must be below the tool ball's stiffness {k_tool} N/m: the two "
+            "combine in series"
+        )
+    k_s = K_e * k_tool / (k_tool - K_e)
+    d = cfg.damping_N_s_per_m / cfg.damping_reference_force_N
+    d_s = (d * (k_tool + k_s) - k_s * d_tool) / k_tool
+    if d_s < 0:
+        raise ConfigError(
+            f"surface damping {cfg.damping_N_s_per_m} N s/m is below what the tool's own dissipation "
+            f"{d_tool} s/m already gives; lower the tool's drake:hunt_crossley_dissipation"
+        )
+    return k_s, d_s
+
+
+def add_surface(plant: MultibodyPlant, cfg: SurfaceConfig, k_tool: float, d_tool: float) -> None:
+    """Register the box patch (top face = contact plane) on the world body, collision and visual."""
+    k_s, d_s = surface_material(cfg, k_tool, d_tool)
+    size = np.asarray(cfg.size_m)
+    top = np.asarray(cfg.top_center_W_m)
+    X_WB = RigidTransform(top - np.array([0.0, 0.0, size[2] / 2]))
+    box = Box(*size)
+    props = ProximityProperties()
+    props.AddProperty("material", "point_contact_stiffness", k_s)
+    props.AddProperty("material", "hunt_crossley_dissipation", d_s)
+    props.AddProperty("material", "coulomb_friction", CoulombFriction(cfg.friction, cfg.friction))
+    world = plant.world_body()
+    plant.RegisterCollisionGeometry(world, X_WB, box, "surface", props)
+    plant.RegisterVisualGeometry(world, X_WB, box, "surface_visual", np.array([0.3, 0.6, 0.9, 0.6]))
+
+
+class _JointLimitWarningFilter(logging.Filter):
+    """Drops Drake's warning that a continuous plant ignores URDF joint limits."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "does not handle joint limits for continuous models" not in record.getMessage()
+
+
+# Drake warns (when a continuous plant is first used) that it ignores URDF joint limits.  We know: the
+# limits document the real arm's range, and drake_vsadmit.metrics.joint_limit_margin_rad checks every
+# run against them.  That one message, and only it, is filtered.
+logging.getLogger("drake").addFilter(_JointLimitWarningFilter())
+
+
+def add_robot_and_surface(builder: DiagramBuilder, config: Config) -> RobotHandles:
+    """The simulated world: continuous plant (time_step = 0), point contact, arm, surface; finalized."""
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    plant.set_name("plant")
+    plant.set_contact_model(ContactModel.kPoint)
+    arm = add_arm(plant, config.robot)
+    rc = config.robot
+    joint = plant.GetJointByName(rc.force_sensor_joint, arm)
+    tool = joint.child_body()
+    k_tool, d_tool = _tool_contact_properties(plant, scene_graph, tool)
+    add_surface(plant, config.surface, k_tool, d_tool)
+    plant.Finalize()
+    check_joint_count(plant, rc)
+    spatial_inertia = tool.default_spatial_inertia()
+    return RobotHandles(
+        plant=plant,
+        scene_graph=scene_graph,
+        arm=arm,
+        tool_tip_frame=plant.GetFrameByName(rc.tool_tip_frame, arm),
+        camera_frame=plant.GetFrameByName(rc.camera_frame, arm),
+        force_sensor_joint_index=int(joint.index()),
+        tool_body_index=int(tool.index()),
+        tool_mass_kg=float(spatial_inertia.get_mass()),
+        p_BoBcm_B=np.array(spatial_inertia.get_com()),
+        n_W=np.array([0.0, 0.0, 1.0]),
+        plane_height_m=float(config.surface.top_center_W_m[2]),
+    )
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The controller's model
+
+
+@dataclass
+class FeatureDynamics:
+    """Everything a feature-space controller needs at one instant (joint space n, features m = 2N).
+
+    M is the model's (possibly perturbed) inertia [kg m²]; Cv the Coriolis/centrifugal term C(q, v) v
+    [Nm]; tau_g the generalized gravity force (Drake's sign: M v̇ + C v = tau + tau_g); J_s the feature
+    Jacobian (m x n, px/rad) so that ṡ = J_s q̇; Jdot_s_v = J̇_s q̇ (px/s²); J_tip the translational
+    Jacobian of the contact point (3 x n); s_dot = J_s q̇.
+    """
+
+    M: np.ndarray
+    Cv: np.ndarray
+    tau_g: np.ndarray
+    J_s: np.ndarray
+    Jdot_s_v: np.ndarray
+    J_tip: np.ndarray
+    s_dot: np.ndarray
+
+
+class ArmModel:
+    """A controller's own model of an arm: a private MultibodyPlant and context.
+
+    Works for any arm with one actuated 1-DOF joint per velocity: nothing here assumes the SD7, its
+    joint count or its frame names.  ``inertia_uncertainty`` = delta gives M_hat = M + delta diag(M)
+    (eq. 54).
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        camera_frame: str,
+        contact_frame: str,
+        intrinsics: PinholeIntrinsics,
+        inertia_uncertainty: float = 0.0,
+    ):
+        if not plant.is_finalized():
+            raise ValueError("ArmModel needs a finalized plant")
+        self.plant = plant
+        self.context = plant.CreateDefaultContext()
+        self.camera_frame = plant.GetFrameByName(camera_frame)
+        self.contact_frame = plant.GetFrameByName(contact_frame)
+        self.intrinsics = intrinsics
+        self.inertia_uncertainty = float(inertia_uncertainty)
+        self.num_joints = plant.num_velocities()
+        self._zero3 = np.zeros(3)
+
+    @classmethod
+    def from_config(cls, config: Config, inertia_uncertainty: float | None = None) -> ArmModel:
+        plant = MultibodyPlant(0.0)
+        add_arm(plant, config.robot)
+        plant.Finalize()
+        check_joint_count(plant, config.robot)
+        delta = config.ltasmc.inertia_uncertainty if inertia_uncertainty is None else inertia_uncertainty
+        return cls(plant, config.robot.camera_frame, config.robot.tool_tip_frame, intrinsics_of(config), delta)
+
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
+        self.plant.SetPositions(self.context, q)
+        self.plant.SetVelocities(self.context, v)
+
+    def mass_matrix(self) -> np.ndarray:
+        M = self.plant.CalcMassMatrix(self.context)
+        if self.inertia_uncertainty != 0.0:
+            M = M + self.inertia_uncertainty * np.diag(np.diag(M))
+        return M
+
+    def camera_jacobian(self) -> np.ndarray:
+        """6 x n Jacobian of the camera twist [v_C; w_C] in the camera frame (VS ordering)."""
+        W = self.plant.world_frame()
+        J = self.plant.CalcJacobianSpatialVelocity(
+            self.context, JacobianWrtVariable.kV, self.camera_frame, self._zero3, W, self.camera_frame
+        )
+        return np.vstack((J[3:], J[:3]))
+
+    def evaluate(self, q: np.ndarray, v: np.ndarray, s: np.ndarray, Z: np.ndarray) -> FeatureDynamics:
+        """Dynamics and feature kinematics at (q, v) with measured features s (px) and depths Z (m).
+
+        J_s = L_s(s, Z) J_C(q) (eq. 7); J̇_s q̇ comes from the camera's bias acceleration (q̈ = 0) pushed
+        through the second derivative of the projection, with the points reconstructed from (s, Z).
+        """
+        self.set_state(q, v)
+        plant, ctx, W, C = self.plant, self.context, self.plant.world_frame(), self.camera_frame
+        J_C = self.camera_jacobian()
+        L = interaction_matrix(s, Z, self.intrinsics)
+        J_s = L @ J_C
+        V = J_C @ v
+        v_C, w_C = V[:3], V[3:]
+        A = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, C, self._zero3, W, C)
+        p = back_project(s, Z, self.intrinsics)
+        pdot = point_velocity_in_camera(p, v_C, w_C)
+        pddot = point_acceleration_in_camera(p, pdot, v_C, w_C, A.translational(), A.rotational())
+        _, s_dot, Jdot_s_v = project_with_derivatives(p, pdot, pddot, self.intrinsics)
+        J_tip = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, self.contact_frame, self._zero3, W, W
+        )
+        return FeatureDynamics(
+            M=self.mass_matrix(),
+            Cv=plant.CalcBiasTerm(ctx),
+            tau_g=plant.CalcGravityGeneralizedForces(ctx),
+            J_s=J_s,
+            Jdot_s_v=Jdot_s_v,
+            J_tip=J_tip,
+            s_dot=s_dot,
+        )
+
+
+def intrinsics_of(config: Config) -> PinholeIntrinsics:
+    c = config.camera
+    return PinholeIntrinsics(
+        focal_length_px=c.focal_length_px,
+        cx_px=c.principal_point_px[0],
+        cy_px=c.principal_point_px[1],
+        width_px=int(c.image_size_px[0]),
+        height_px=int(c.image_size_px[1]),
+    )
+
+
+def nominal_task_geometry(config: Config) -> tuple[np.ndarray, RigidTransform]:
+    """R_WT: the tool orientation held along the task (that of q(0), paper-notes 13), and X_TC: the camera
+    pose in the tool-tip frame, both from the arm model at q(0)."""
+    plant = MultibodyPlant(0.0)
+    add_arm(plant, config.robot)
+    plant.Finalize()
+    check_joint_count(plant, config.robot)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, np.asarray(config.robot.q0_rad))
+    X_WT = plant.GetFrameByName(config.robot.tool_tip_frame).CalcPoseInWorld(ctx)
+    X_WC = plant.GetFrameByName(config.robot.camera_frame).CalcPoseInWorld(ctx)
+    return X_WT.rotation().matrix(), X_WT.inverse() @ X_WC

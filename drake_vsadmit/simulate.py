@@ -1,0 +1,106 @@
+"""Run a built diagram with Drake's Simulator (error-controlled integrator via SimulatorConfig)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from drake_vsadmit.config import Config
+from drake_vsadmit.diagram import BuiltDiagram, build_diagram
+
+
+@dataclass
+class SimulationResult:
+    """Time series at the control rate plus run statistics."""
+
+    config: Config
+    timeseries: dict[str, np.ndarray]
+    wall_time_s: float
+    sim_time_s: float
+    steps: int
+    integrator: str
+    stats: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+
+def _set_initial_state(built: BuiltDiagram, context, config: Config) -> None:
+    plant = built.robot.plant
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetPositions(plant_context, built.robot.arm, np.asarray(config.robot.q0_rad))
+    plant.SetVelocities(plant_context, built.robot.arm, np.asarray(config.robot.v0_rad_per_s))
+
+
+def make_simulator(built: BuiltDiagram, config: Config) -> Simulator:
+    """A Simulator with the configured integrator, initial state q(0), v(0), initialized."""
+    simulator = Simulator(built.diagram)
+    ApplySimulatorConfig(config.simulation.simulator, simulator)
+    _set_initial_state(built, simulator.get_mutable_context(), config)
+    simulator.Initialize()
+    return simulator
+
+
+def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
+    """Logged signals as arrays of shape (N, dim) with a shared time vector ``t`` (N,)."""
+    out: dict[str, np.ndarray] = {}
+    n = built.robot.plant.num_positions()
+    t = None
+    for key, sink in built.loggers.items():
+        log = sink.FindLog(context)
+        if t is None:
+            t = log.sample_times().copy()
+        data = log.data().T.copy()
+        if key == "state":
+            out["q"], out["v"] = data[:, :n], data[:, n:]
+        else:
+            out[key] = data[:, 0] if data.shape[1] == 1 else data
+    out["t"] = t
+    return out
+
+
+def add_kinematics(built: BuiltDiagram, ts: dict[str, np.ndarray]) -> None:
+    """p_tool (N x 3) and X_WC (N x 4 x 4) from the logged q, by forward kinematics of the plant."""
+    plant = built.robot.plant
+    ctx = plant.CreateDefaultContext()
+    N = len(ts["t"])
+    p_tool = np.empty((N, 3))
+    X_WC = np.empty((N, 4, 4))
+    for i, q in enumerate(ts["q"]):
+        plant.SetPositions(ctx, built.robot.arm, q)
+        p_tool[i] = built.robot.tool_tip_frame.CalcPoseInWorld(ctx).translation()
+        X_WC[i] = built.robot.camera_frame.CalcPoseInWorld(ctx).GetAsMatrix4()
+    ts["p_tool"] = p_tool
+    ts["X_WC"] = X_WC
+
+
+def run_simulation(config: Config, duration_s: float | None = None) -> SimulationResult:
+    """Build the diagram for ``config``, simulate ``duration_s`` (default: the configured duration)."""
+    config.validate()
+    duration = config.simulation.duration_s if duration_s is None else float(duration_s)
+    built = build_diagram(config)
+    simulator = make_simulator(built, config)
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    context = simulator.get_context()
+    ts = collect_timeseries(built, context)
+    add_kinematics(built, ts)
+    integrator = simulator.get_integrator()
+    return SimulationResult(
+        config=config,
+        timeseries=ts,
+        wall_time_s=wall,
+        sim_time_s=context.get_time(),
+        steps=int(integrator.get_num_steps_taken()),
+        integrator=config.simulation.simulator.integration_scheme,
+        stats={
+            "num_derivative_evaluations": float(integrator.get_num_derivative_evaluations()),
+            "largest_step_size_s": float(integrator.get_largest_step_size_taken()),
+            "num_step_shrinkages_from_error_control": float(integrator.get_num_step_shrinkages_from_error_control()),
+        },
+    )

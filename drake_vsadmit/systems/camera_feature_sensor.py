@@ -1,0 +1,102 @@
+"""CameraFeatureSensor: the eye-in-hand camera as a sampled point-feature sensor."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera, project, visibility_violations
+from drake_vsadmit.noise import CAMERA_STREAM, SeededNoise, tick_index
+
+
+class FeatureVisibilityError(RuntimeError):
+    """A feature point left the image or went behind the camera."""
+
+
+class CameraFeatureSensor(LeafSystem):
+    """Pinhole projection of world point features from the pose of a camera frame on a plant body.
+
+    .. pydrake_system::
+
+        name: CameraFeatureSensor
+        input_ports:
+        - body_poses
+        output_ports:
+        - s
+        - s_true
+        - Z
+
+    ``body_poses`` is a MultibodyPlant's body-poses port (std::vector<RigidTransform>).  Every
+    ``period_s`` (and at initialization) the sensor computes X_WC = X_WB X_BC, the camera-frame points
+    p_CP, the noise-free features ``s_true`` (2N, px; paper eq. 6 uses these), the depths ``Z`` (N, m;
+    from the kinematics, "all transforms perfectly known") and the measured features ``s`` = s_true +
+    sigma N(0, 1) (2N, px), and holds them until the next sample: a measurement reaches a discrete
+    controller one sample after it is taken.  Noise is drawn from (seed, tick), so runs repeat exactly.
+
+    A point behind the camera or outside the image stops the run with :class:`FeatureVisibilityError`
+    naming the point, the time and where it was.
+    """
+
+    def __init__(
+        self,
+        body_index: int,
+        X_BC: RigidTransform,
+        p_WA: np.ndarray,
+        intrinsics: PinholeIntrinsics,
+        period_s: float = 1e-3,
+        noise_std_px: float = 0.0,
+        seed: int = 0,
+    ):
+        super().__init__()
+        if not period_s > 0:
+            raise ValueError(f"CameraFeatureSensor: period_s must be > 0, got {period_s}")
+        if not noise_std_px >= 0:
+            raise ValueError(f"CameraFeatureSensor: noise_std_px must be >= 0, got {noise_std_px}")
+        self._body_index = int(body_index)
+        self._X_BC = X_BC
+        self._p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
+        self._intr = intrinsics
+        self._period = float(period_s)
+        self._sigma = float(noise_std_px)
+        n = len(self._p_WA)
+        self._noise = SeededNoise(seed, CAMERA_STREAM, 2 * n)
+        self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self._s = self.DeclareDiscreteState(2 * n)
+        self._s_true = self.DeclareDiscreteState(2 * n)
+        self._Z = self.DeclareDiscreteState(n)
+        self.DeclareStateOutputPort("s", self._s)
+        self.DeclareStateOutputPort("s_true", self._s_true)
+        self.DeclareStateOutputPort("Z", self._Z)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
+        self.DeclareInitializationDiscreteUpdateEvent(self._sample)
+
+    def camera_pose(self, context: Context) -> RigidTransform:
+        """X_WC from the body poses input."""
+        X_WB = self._poses_port.Eval(context)[self._body_index]
+        return X_WB @ self._X_BC
+
+    def measure(self, X_WC: RigidTransform) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free features s (2N, px) and depths Z (N, m) seen from camera pose X_WC."""
+        p = points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), self._p_WA)
+        Z = p[:, 2].copy()
+        s = project(p, self._intr) if np.all(Z > 0) else np.full(2 * len(Z), np.nan)
+        return s, Z
+
+    def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
+        t = context.get_time()
+        s_true, Z = self.measure(self.camera_pose(context))
+        problems = visibility_violations(s_true, Z, self._intr)
+        if problems:
+            p_WC = self.camera_pose(context).translation()
+            raise FeatureVisibilityError(
+                f"CameraFeatureSensor at t = {t:.4f} s (camera at {np.round(p_WC, 4).tolist()} m in world): "
+                + "; ".join(problems)
+            )
+        s = s_true
+        if self._sigma > 0.0:
+            s = s_true + self._sigma * self._noise.sample(tick_index(t, self._period))
+        discrete_state.get_mutable_vector(self._s).SetFromVector(s)
+        discrete_state.get_mutable_vector(self._s_true).SetFromVector(s_true)
+        discrete_state.get_mutable_vector(self._Z).SetFromVector(Z)

@@ -1,0 +1,91 @@
+"""DesiredTrajectory: the task of Section 5.2 as signals of time."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from drake_vsadmit.config import TrajectoryConfig
+from drake_vsadmit.geometry.camera import PinholeIntrinsics, features_of_translating_camera
+from drake_vsadmit.geometry.trajectory import desired_force, desired_tool_position
+
+
+class DesiredTrajectory(LeafSystem):
+    """The desired tool path, force command and desired image features, as functions of time.
+
+    .. pydrake_system::
+
+        name: DesiredTrajectory
+        output_ports:
+        - p_d
+        - p_d_dot
+        - p_d_ddot
+        - F_d
+        - s_d
+        - s_d_dot
+        - s_d_ddot
+        - Z_d
+
+    p_d, ṗ_d, p̈_d (3 each; m, m/s, m/s², world): eqs. (52)-(53) with the hold between them
+    (:func:`drake_vsadmit.geometry.trajectory.desired_tool_position`).  F_d (1, N): 0 before the force
+    start, the command after.  s_d, ṡ_d, s̈_d (2N each; px, px/s, px/s²) and Z_d (N, m): the projections
+    of the world features seen from the desired camera pose, which is the tool pose (p_d, R_WT) composed
+    with the fixed camera mount X_TC; the tool orientation R_WT is held constant (paper-notes 13).
+
+    Args:
+        cfg: the trajectory parameters.
+        R_WT: tool orientation held along the task (3 x 3).
+        X_TC: camera pose in the tool-tip frame.
+        p_WA: world feature points (N x 3, m).
+        intrinsics: the camera's pinhole parameters.
+    """
+
+    def __init__(
+        self,
+        cfg: TrajectoryConfig,
+        R_WT: np.ndarray,
+        X_TC: RigidTransform,
+        p_WA: np.ndarray,
+        intrinsics: PinholeIntrinsics,
+    ):
+        super().__init__()
+        self._cfg = cfg
+        self._R_WT = np.asarray(R_WT, dtype=float)
+        self._R_WC = self._R_WT @ X_TC.rotation().matrix()
+        self._p_TC_W = self._R_WT @ X_TC.translation()
+        self._p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
+        self._intr = intrinsics
+        m = 2 * len(self._p_WA)
+        ticket = {self.time_ticket()}
+        for i, name in enumerate(("p_d", "p_d_dot", "p_d_ddot")):
+            self.DeclareVectorOutputPort(name, 3, self._make_position_calc(i), prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("F_d", 1, self._calc_force, prerequisites_of_calc=ticket)
+        for i, name in enumerate(("s_d", "s_d_dot", "s_d_ddot")):
+            self.DeclareVectorOutputPort(name, m, self._make_feature_calc(i), prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("Z_d", m // 2, self._make_feature_calc(3), prerequisites_of_calc=ticket)
+
+    @property
+    def R_WC(self) -> np.ndarray:
+        """The camera orientation held along the task."""
+        return self._R_WC
+
+    def features_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """s_d, ṡ_d, s̈_d, Z_d at time t (what the ports output)."""
+        p, v, a = desired_tool_position(t, self._cfg)
+        return features_of_translating_camera(self._R_WC, p + self._p_TC_W, v, a, self._p_WA, self._intr)
+
+    def _make_position_calc(self, i: int):
+        def calc(context: Context, output: BasicVector) -> None:
+            output.SetFromVector(desired_tool_position(context.get_time(), self._cfg)[i])
+
+        return calc
+
+    def _make_feature_calc(self, i: int):
+        def calc(context: Context, output: BasicVector) -> None:
+            output.SetFromVector(self.features_at(context.get_time())[i])
+
+        return calc
+
+    def _calc_force(self, context: Context, output: BasicVector) -> None:
+        output.SetAtIndex(0, desired_force(context.get_time(), self._cfg))

@@ -1,0 +1,99 @@
+"""ForceSensor: the wrist force/torque sensor reduced to the normal force on the plane."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialAcceleration, SpatialForce, SpatialVelocity
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from drake_vsadmit.noise import FORCE_STREAM, SeededNoise, tick_index
+
+
+class ForceSensor(LeafSystem):
+    """Normal contact force F_n >= 0 [N] that the tool presses on the plane, from a wrist weld's reaction.
+
+    .. pydrake_system::
+
+        name: ForceSensor
+        input_ports:
+        - reaction_forces
+        - body_poses
+        - body_spatial_velocities
+        - body_spatial_accelerations
+        output_ports:
+        - F_meas
+        - F_n
+
+    The inputs are a MultibodyPlant's ports of the same names.  The weld ``joint_index`` joins the flange
+    (parent) to the tool (child body T); its reaction F_TJc on the tool is what a real wrist sensor
+    measures.  Like a calibrated sensor with a known payload, the block removes the tool's own weight and
+    inertia (mass m, centre of mass p_TcmT): the contact force on the tool is
+    f_contact = m (a_WTcm - g) - f_reaction, and F_n = n · f_contact with n the plane normal
+    (paper-notes 7: e_f = F_d - F_n, the reaction of eq. 1's F_e).  Sampled every ``period_s`` and held;
+    ``F_meas`` = F_n + sigma N(0, 1) from (seed, tick), ``F_n`` is the noise-free sample (for logs).
+    """
+
+    def __init__(
+        self,
+        joint_index: int,
+        tool_body_index: int,
+        tool_mass_kg: float,
+        p_TTcm_T: np.ndarray,
+        n_W: np.ndarray,
+        period_s: float = 1e-3,
+        noise_std_N: float = 0.0,
+        seed: int = 0,
+        gravity_W: np.ndarray = (0.0, 0.0, -9.81),
+    ):
+        super().__init__()
+        if not period_s > 0:
+            raise ValueError(f"ForceSensor: period_s must be > 0, got {period_s}")
+        if not noise_std_N >= 0:
+            raise ValueError(f"ForceSensor: noise_std_N must be >= 0, got {noise_std_N}")
+        self._joint = int(joint_index)
+        self._body = int(tool_body_index)
+        self._mass = float(tool_mass_kg)
+        self._p_TTcm_T = np.asarray(p_TTcm_T, dtype=float)
+        n = np.asarray(n_W, dtype=float)
+        self._n_W = n / np.linalg.norm(n)
+        self._g_W = np.asarray(gravity_W, dtype=float)
+        self._period = float(period_s)
+        self._sigma = float(noise_std_N)
+        self._noise = SeededNoise(seed, FORCE_STREAM, 1)
+        self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
+        self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self.DeclareAbstractInputPort("body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+        self.DeclareAbstractInputPort("body_spatial_accelerations", AbstractValue.Make([SpatialAcceleration()]))
+        self._ports = [self.get_input_port(i) for i in range(4)]
+        self._meas = self.DeclareDiscreteState(1)
+        self._true = self.DeclareDiscreteState(1)
+        self.DeclareStateOutputPort("F_meas", self._meas)
+        self.DeclareStateOutputPort("F_n", self._true)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
+        self.DeclareInitializationDiscreteUpdateEvent(self._sample)
+
+    def normal_force(self, context: Context) -> float:
+        """F_n [N] at the context's time, noise-free (the payload-compensated reaction along n)."""
+        F_TJc_Jc = self._ports[0].Eval(context)[self._joint]
+        X_WT = self._ports[1].Eval(context)[self._body]
+        V_WT = self._ports[2].Eval(context)[self._body]
+        A_WT = self._ports[3].Eval(context)[self._body]
+        # The weld's child frame Jc coincides with the tool body frame T for URDF fixed joints; the force
+        # part of a spatial force is the same at every point, only its frame matters.
+        f_reaction_W = X_WT.rotation().matrix() @ F_TJc_Jc.translational()
+        p_TTcm_W = X_WT.rotation().matrix() @ self._p_TTcm_T
+        a_WTcm = A_WT.Shift(p_TTcm_W, V_WT.rotational()).translational()
+        f_contact_W = self._mass * (a_WTcm - self._g_W) - f_reaction_W
+        return float(self._n_W @ f_contact_W)
+
+    def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
+        F = self.normal_force(context)
+        if not np.isfinite(F):
+            raise RuntimeError(f"ForceSensor: non-finite force {F} at t = {context.get_time():.4f} s")
+        F_meas = F
+        if self._sigma > 0.0:
+            F_meas = F + self._sigma * self._noise.sample(tick_index(context.get_time(), self._period))[0]
+        discrete_state.get_mutable_vector(self._meas).SetAtIndex(0, F_meas)
+        discrete_state.get_mutable_vector(self._true).SetAtIndex(0, F)

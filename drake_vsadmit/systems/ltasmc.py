@@ -1,0 +1,214 @@
+"""LTASMC: the leakage-type adaptive sliding-mode controller in image-feature space (paper Section 4.2)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from drake_vsadmit.robot import ArmModel, FeatureDynamics
+
+ADAPTIVE_LAWS = ("leakage", "integral", "static")
+
+
+def sliding_variable(
+    e_sf: np.ndarray, e_sf_dot: np.ndarray, xi1: np.ndarray, xi1_dot: np.ndarray, lam: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """e_c = e_sf - ξ′₁ (29), ė_c, and r = ė_c + Λ e_c (30)."""
+    e_c = e_sf - xi1
+    e_c_dot = e_sf_dot - xi1_dot
+    return e_c, e_c_dot, e_c_dot + lam * e_c
+
+
+def feature_acceleration_command(
+    s_r_ddot: np.ndarray,
+    xi1_dot: np.ndarray,
+    xi2: np.ndarray,
+    e_c_dot: np.ndarray,
+    r: np.ndarray,
+    k: np.ndarray,
+    lam: np.ndarray,
+    phi: np.ndarray,
+    h1: np.ndarray,
+    h2: np.ndarray,
+) -> np.ndarray:
+    """v = s̈_r - Ĥ₁ ξ̇′₁ - Ĥ₂ ξ′₂ - Λ ė_c - K sgn(r) - Φ r (px/s²): (32)-(33) divided by M̄."""
+    return s_r_ddot - h1 * xi1_dot - h2 * xi2 - lam * e_c_dot - k * np.sign(r) - phi * r
+
+
+def computed_torque(fd: FeatureDynamics, v_cmd: np.ndarray, F_n: float, n_W: np.ndarray) -> np.ndarray:
+    """τ = M J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e  (paper-notes 1: (32)-(35) with τ = J_sᵀ τ̄).
+
+    J_s⁺ b is the least-squares solution (J_s has full column rank away from singularities), computed
+    by a Cholesky-friendly solve of the normal equations, not an SVD.  The contact term uses the measured
+    normal force: the plane pushes the tool with +F_n n, eq. (1)'s F_e = -F_n n.
+    """
+    b = v_cmd - fd.Jdot_s_v
+    JtJ = fd.J_s.T @ fd.J_s
+    qdd = np.linalg.solve(JtJ, fd.J_s.T @ b)
+    return fd.M @ qdd + fd.Cv - fd.tau_g - fd.J_tip.T @ (F_n * n_W)
+
+
+def update_gain(k: np.ndarray, r: np.ndarray, law: str, mu: np.ndarray, a: np.ndarray, period_s: float) -> np.ndarray:
+    """Adaptive gain after one period with |r| held.
+
+    leakage (34): k̇ = |r| - μ k, exact: k⁺ = e^{-μT} k + (1 - e^{-μT}) |r| / μ;
+    integral (the conventional law, paper-notes 8): k̇ = a |r|, k⁺ = k + a |r| T;
+    static (eq. 55 read literally): k = a |r|.
+    """
+    ar = np.abs(r)
+    if law == "leakage":
+        decay = np.exp(-mu * period_s)
+        return decay * k + (-np.expm1(-mu * period_s)) / mu * ar
+    if law == "integral":
+        return k + a * ar * period_s
+    if law == "static":
+        return a * ar
+    raise ValueError(f"unknown adaptive law {law!r}; allowed: {ADAPTIVE_LAWS}")
+
+
+class LTASMC(LeafSystem):
+    """Adaptive sliding-mode controller in image-feature space, discrete with zero-order hold.
+
+    .. pydrake_system::
+
+        name: LTASMC
+        input_ports:
+        - state
+        - s
+        - Z
+        - s_r
+        - s_r_dot
+        - s_r_ddot
+        - xi1
+        - xi2
+        - xi1_dot
+        - F_meas
+        output_ports:
+        - tau
+        - feature_accel_map
+        - r
+        - k
+        - e_c
+
+    Every ``period_s`` it reads the arm state [q; v] (rad, rad/s), the measured features s (px) and
+    depths Z (m), the reference s_r, ṡ_r, s̈_r, the auxiliary states ξ′₁, ξ′₂, ξ̇′₁ and the measured
+    normal force F_meas (N), and computes, with its own :class:`ArmModel` (M̂, C q̇, g, J_s, J̇_s q̇):
+
+    - e_sf = s - s_r, ṡ = J_s q̇, e_c = e_sf - ξ′₁ (29), r = ė_c + Λ e_c (30);
+    - v = s̈_r - Ĥ₁ ξ̇′₁ - Ĥ₂ ξ′₂ - Λ ė_c - K sgn(r) - Φ r (32)-(33);
+    - τ = M̂ J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e (35) in the computed-torque form of paper-notes 1;
+    - the gains k (m) by the adaptive law (34), k(0) = k0.
+
+    ``tau`` (n, Nm) is held until the next tick.  ``feature_accel_map`` = J_s M̂⁻¹ (m·n, row-major) of
+    the same tick, for the auxiliary dynamics' Δr = J_s M̂⁻¹ Δτ (eq. 23, paper-notes 2).  ``r``, ``k``,
+    ``e_c`` are for logs.  At initialization τ = C q̇ - g (gravity compensation) and k = k0; the first
+    full control update is at t = period_s.  ``use_auxiliary_dynamics=False`` treats ξ as 0 (the
+    "without ADM" controller of Case 2).  ``adaptive_law`` selects (34) ("leakage", this controller) or
+    the conventional laws of the ASMC baseline (eq. 55, paper-notes 8).
+    """
+
+    def __init__(
+        self,
+        model: ArmModel,
+        lam: np.ndarray,
+        phi: np.ndarray,
+        mu: np.ndarray,
+        k0: np.ndarray,
+        h1: np.ndarray,
+        h2: np.ndarray,
+        n_W: np.ndarray = (0.0, 0.0, 1.0),
+        period_s: float = 1e-3,
+        use_auxiliary_dynamics: bool = True,
+        adaptive_law: str = "leakage",
+        a: np.ndarray | None = None,
+    ):
+        super().__init__()
+        self._model = model
+        self._lam, self._phi, self._mu, self._k0, self._h1, self._h2 = (
+            np.asarray(x, dtype=float) for x in (lam, phi, mu, k0, h1, h2)
+        )
+        m = len(self._lam)
+        for name, x in (("phi", self._phi), ("mu", self._mu), ("k0", self._k0), ("h1", self._h1), ("h2", self._h2)):
+            if len(x) != m:
+                raise ValueError(f"LTASMC: {name} has {len(x)} entries, lambda has {m}; all need one per feature")
+        if adaptive_law not in ADAPTIVE_LAWS:
+            raise ValueError(f"LTASMC: adaptive_law must be one of {ADAPTIVE_LAWS}, got {adaptive_law!r}")
+        if not period_s > 0:
+            raise ValueError(f"LTASMC: period_s must be > 0, got {period_s}")
+        self._a = np.ones(m) if a is None else np.asarray(a, dtype=float)
+        self._law = adaptive_law
+        self._use_adm = bool(use_auxiliary_dynamics)
+        n_W = np.asarray(n_W, dtype=float)
+        self._n_W = n_W / np.linalg.norm(n_W)
+        self._period = float(period_s)
+        self._m = m
+        n = model.num_joints
+        self._n = n
+        self.DeclareVectorInputPort("state", 2 * n)
+        self.DeclareVectorInputPort("s", m)
+        self.DeclareVectorInputPort("Z", m // 2)
+        for name in ("s_r", "s_r_dot", "s_r_ddot", "xi1", "xi2", "xi1_dot"):
+            self.DeclareVectorInputPort(name, m)
+        self.DeclareVectorInputPort("F_meas", 1)
+        self._ports = [self.get_input_port(i) for i in range(self.num_input_ports())]
+        self._tau = self.DeclareDiscreteState(n)
+        self._map = self.DeclareDiscreteState(m * n)
+        self._r = self.DeclareDiscreteState(m)
+        self._k = self.DeclareDiscreteState(self._k0)
+        self._e_c = self.DeclareDiscreteState(m)
+        self.DeclareStateOutputPort("tau", self._tau)
+        self.DeclareStateOutputPort("feature_accel_map", self._map)
+        self.DeclareStateOutputPort("r", self._r)
+        self.DeclareStateOutputPort("k", self._k)
+        self.DeclareStateOutputPort("e_c", self._e_c)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+
+    @property
+    def model(self) -> ArmModel:
+        return self._model
+
+    def _inputs(self, context: Context) -> list[np.ndarray]:
+        return [port.Eval(context) for port in self._ports]
+
+    def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
+        x = self.get_input_port(0).Eval(context)
+        n = self._n
+        self._model.set_state(x[:n], x[n:])
+        plant, ctx = self._model.plant, self._model.context
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(
+            plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
+        )
+        discrete_state.get_mutable_vector(self._k).SetFromVector(self._k0)
+
+    def control(self, context: Context) -> dict[str, np.ndarray]:
+        """One control law evaluation from the current inputs and gains (what an update stores)."""
+        x, s, Z, s_r, s_r_dot, s_r_ddot, xi1, xi2, xi1_dot, F = self._inputs(context)
+        n = self._n
+        q, v = x[:n], x[n:]
+        fd = self._model.evaluate(q, v, s, Z)
+        if not self._use_adm:
+            xi1 = xi2 = xi1_dot = np.zeros(self._m)
+        k = context.get_discrete_state(self._k).value()
+        e_c, e_c_dot, r = sliding_variable(s - s_r, fd.s_dot - s_r_dot, xi1, xi1_dot, self._lam)
+        if self._law == "static":
+            k = self._a * np.abs(r)
+        v_cmd = feature_acceleration_command(
+            s_r_ddot, xi1_dot, xi2, e_c_dot, r, k, self._lam, self._phi, self._h1, self._h2
+        )
+        tau = computed_torque(fd, v_cmd, float(F[0]), self._n_W)
+        if not np.all(np.isfinite(tau)):
+            raise RuntimeError(
+                f"LTASMC: non-finite torque {tau} at t = {context.get_time():.4f} s (q = {q}, s = {s}, Z = {Z})"
+            )
+        feature_accel_map = np.linalg.solve(fd.M, fd.J_s.T).T
+        k_next = update_gain(k, r, self._law, self._mu, self._a, self._period)
+        return {"tau": tau, "map": feature_accel_map, "r": r, "k_next": k_next, "e_c": e_c}
+
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        out = self.control(context)
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(out["tau"])
+        discrete_state.get_mutable_vector(self._map).SetFromVector(out["map"].ravel())
+        discrete_state.get_mutable_vector(self._r).SetFromVector(out["r"])
+        discrete_state.get_mutable_vector(self._k).SetFromVector(out["k_next"])
+        discrete_state.get_mutable_vector(self._e_c).SetFromVector(out["e_c"])

@@ -1,0 +1,195 @@
+"""VisionAdmittanceReference: force error -> reference image-feature trajectory s_r (paper Section 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
+from scipy.linalg import expm
+
+from drake_vsadmit.geometry.camera import (
+    PinholeIntrinsics,
+    features_of_translating_camera,
+    interaction_matrix,
+)
+
+MAPPINGS = ("exact", "first_order")
+
+
+def discretize_admittance(
+    inertia: float, damping: float, stiffness: float, period_s: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of B ë + D ė + K e = u: x = [e, ė], x⁺ = Ad x + Bd u.
+
+    Exact for any B, D, K, so the literal admittance (D/K = 57 µs, paper-notes 6) is as stable at 1 kHz
+    as the calibrated one.
+    """
+    A = np.array([[0.0, 1.0], [-stiffness / inertia, -damping / inertia]])
+    Bc = np.array([0.0, 1.0 / inertia])
+    aug = np.zeros((3, 3))
+    aug[:2, :2] = A
+    aug[:2, 2] = Bc
+    E = expm(aug * period_s)
+    return E[:2, :2].copy(), E[:2, 2].copy()
+
+
+def steady_state_offset(k_p: float, k_j: float, stiffness: float, e_f: float, integral: float) -> float:
+    """e_p at equilibrium of the admittance: (k_p e_f + k_j ∫e_f) / K_a [m]."""
+    return (k_p * e_f + k_j * integral) / stiffness
+
+
+class VisionAdmittanceReference(LeafSystem):
+    """The vision-admittance model as a reference generator (eqs. 18-22, as paper-notes 4-7 decide).
+
+    .. pydrake_system::
+
+        name: VisionAdmittanceReference
+        input_ports:
+        - p_d
+        - p_d_dot
+        - p_d_ddot
+        - F_d
+        - F_meas
+        output_ports:
+        - s_r
+        - s_r_dot
+        - s_r_ddot
+        - p_r
+        - e_p
+
+    Left-multiplying (18) by J_sf⁺ turns the rank-deficient feature-space model into a Cartesian
+    admittance along the plane normal n, driven by the PI force law (22):
+
+        B_a ë_p + D_a ė_p + K_a e_p = k_p e_f + k_j ∫ e_f dt,   e_f = F_d - F_meas   [N]
+
+    e_p [m] > 0 pushes the reference into the surface: p_r = p_d - e_p n (m, world).  The state
+    [e_p, ė_p, ∫e_f, u] is updated every ``period_s`` with the exact ZOH discretisation
+    (:func:`discretize_admittance`); u is held between updates.  At equilibrium
+    e_p = (k_p e_f + k_j ∫ e_f)/K_a.
+
+    The reference features s_r, ṡ_r, s̈_r (2N; px, px/s, px/s²) are the projections of the world points
+    seen from the reference camera pose (p_r, fixed R_WT) composed with the mount X_TC
+    (``mapping="exact"``), or the paper's first-order reading e_s = L_s(s_d, Z_d) R_CW (p_r - p_d)
+    (``mapping="first_order"``).  With e_p = 0 both give s_r = s_d.  ë_p in s̈_r is the left limit of
+    the held input u.  Deviation from the paper: (19)-(21) are not used as written (their matrices are
+    singular and their factors in the wrong order, paper-notes 4).
+    """
+
+    def __init__(
+        self,
+        stiffness_N_per_m: float,
+        damping_N_s_per_m: float,
+        inertia_kg: float,
+        k_p: float,
+        k_j: float,
+        R_WT: np.ndarray,
+        X_TC: RigidTransform,
+        p_WA: np.ndarray,
+        intrinsics: PinholeIntrinsics,
+        n_W: np.ndarray = (0.0, 0.0, 1.0),
+        period_s: float = 1e-3,
+        mapping: str = "exact",
+    ):
+        super().__init__()
+        for name, value in (
+            ("stiffness_N_per_m", stiffness_N_per_m),
+            ("damping_N_s_per_m", damping_N_s_per_m),
+            ("inertia_kg", inertia_kg),
+            ("period_s", period_s),
+        ):
+            if not value > 0:
+                raise ValueError(f"VisionAdmittanceReference: {name} must be > 0, got {value}")
+        if mapping not in MAPPINGS:
+            raise ValueError(f"VisionAdmittanceReference: mapping must be one of {MAPPINGS}, got {mapping!r}")
+        self.K, self.D, self.B = float(stiffness_N_per_m), float(damping_N_s_per_m), float(inertia_kg)
+        self.k_p, self.k_j = float(k_p), float(k_j)
+        self._period = float(period_s)
+        self._Ad, self._Bd = discretize_admittance(self.B, self.D, self.K, self._period)
+        n = np.asarray(n_W, dtype=float)
+        self._n_W = n / np.linalg.norm(n)
+        R_WT = np.asarray(R_WT, dtype=float)
+        self._R_WC = R_WT @ X_TC.rotation().matrix()
+        self._p_TC_W = R_WT @ X_TC.translation()
+        self._p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
+        self._intr = intrinsics
+        self._mapping = mapping
+        m = 2 * len(self._p_WA)
+        self.DeclareVectorInputPort("p_d", 3)
+        self.DeclareVectorInputPort("p_d_dot", 3)
+        self.DeclareVectorInputPort("p_d_ddot", 3)
+        self.DeclareVectorInputPort("F_d", 1)
+        self.DeclareVectorInputPort("F_meas", 1)
+        self._ports = [self.get_input_port(i) for i in range(5)]
+        # [e_p, ė_p, ∫e_f, u]
+        self._x = self.DeclareDiscreteState(4)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        deps = {self.xd_ticket(), *(self.input_port_ticket(self.get_input_port(i).get_index()) for i in range(3))}
+        # s_r, ṡ_r, s̈_r are computed together once per context change, then sliced by the ports.
+        self._features_cache = self.DeclareCacheEntry(
+            "reference features [s_r; s_r_dot; s_r_ddot]",
+            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros((3, m))), calc=self._calc_features_cache),
+            prerequisites_of_calc=deps,
+        )
+        cache_dep = {self._features_cache.ticket()}
+        for i, name in enumerate(("s_r", "s_r_dot", "s_r_ddot")):
+            self.DeclareVectorOutputPort(name, m, self._make_feature_calc(i), prerequisites_of_calc=cache_dep)
+        self.DeclareVectorOutputPort("p_r", 3, self._calc_p_r, prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("e_p", 1, self._calc_e_p, prerequisites_of_calc={self.xd_ticket()})
+
+    # -- state update ------------------------------------------------------------------------------------
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        e, ed, integral, _ = context.get_discrete_state(self._x).value()
+        e_f = self._ports[3].Eval(context)[0] - self._ports[4].Eval(context)[0]
+        if not np.isfinite(e_f):
+            raise RuntimeError(f"VisionAdmittanceReference: non-finite force error at t = {context.get_time():.4f} s")
+        u = self.k_p * e_f + self.k_j * integral
+        x = self._Ad @ np.array([e, ed]) + self._Bd * u
+        discrete_state.get_mutable_vector(self._x).SetFromVector([x[0], x[1], integral + e_f * self._period, u])
+
+    # -- outputs -------------------------------------------------------------------------------------------
+    def admittance_state(self, context: Context) -> tuple[float, float, float]:
+        """e_p [m], ė_p [m/s], ë_p [m/s²] (left limit of the held input)."""
+        e, ed, _, u = context.get_discrete_state(self._x).value()
+        return e, ed, (u - self.D * ed - self.K * e) / self.B
+
+    def reference_motion(self, context: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """p_r, ṗ_r, p̈_r of the tool tip [m, m/s, m/s²] in world."""
+        e, ed, edd = self.admittance_state(context)
+        n = self._n_W
+        p = self._ports[0].Eval(context) - e * n
+        v = self._ports[1].Eval(context) - ed * n
+        a = self._ports[2].Eval(context) - edd * n
+        return p, v, a
+
+    def reference_features(self, context: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        p, v, a = self.reference_motion(context)
+        if self._mapping == "exact":
+            s, sd, sdd, _ = features_of_translating_camera(self._R_WC, p + self._p_TC_W, v, a, self._p_WA, self._intr)
+            return s, sd, sdd
+        # First order: s_r = s_d + L_s^v R_CW (p_r - p_d), with L_s^v the translational part of L_s.
+        e, ed, edd = self.admittance_state(context)
+        p_d = p + e * self._n_W
+        v_d = v + ed * self._n_W
+        a_d = a + edd * self._n_W
+        s_d, sd_d, sdd_d, Z_d = features_of_translating_camera(
+            self._R_WC, p_d + self._p_TC_W, v_d, a_d, self._p_WA, self._intr
+        )
+        Lv = interaction_matrix(s_d, Z_d, self._intr)[:, :3]
+        g = Lv @ (self._R_WC.T @ (-self._n_W))
+        return s_d + g * e, sd_d + g * ed, sdd_d + g * edd
+
+    def _calc_features_cache(self, context: Context, value: AbstractValue) -> None:
+        value.set_value(np.vstack(self.reference_features(context)))
+
+    def _make_feature_calc(self, i: int):
+        def calc(context: Context, output: BasicVector) -> None:
+            output.SetFromVector(self._features_cache.Eval(context)[i])
+
+        return calc
+
+    def _calc_p_r(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self.reference_motion(context)[0])
+
+    def _calc_e_p(self, context: Context, output: BasicVector) -> None:
+        output.SetAtIndex(0, context.get_discrete_state(self._x).value()[0])
