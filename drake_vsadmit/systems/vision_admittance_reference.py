@@ -64,15 +64,17 @@ class VisionAdmittanceReference(LeafSystem):
         B_a ë_p + D_a ė_p + K_a e_p = k_p e_f + k_j ∫ e_f dt,   e_f = F_d - F_meas   [N]
 
     e_p [m] > 0 pushes the reference into the surface: p_r = p_d - e_p n (m, world).  The state
-    [e_p, ė_p, ∫e_f, u] is updated every ``period_s`` with the exact ZOH discretisation
-    (:func:`discretize_admittance`); u is held between updates.  At equilibrium
+    [e_p, ė_p, ∫e_f, ë_p] is updated every ``period_s`` with the exact ZOH discretisation
+    (:func:`discretize_admittance`) for u = k_p e_f + k_j ∫e_f held over the period.  At equilibrium
     e_p = (k_p e_f + k_j ∫ e_f)/K_a.
 
     The reference features s_r, ṡ_r, s̈_r (2N; px, px/s, px/s²) are the projections of the world points
     seen from the reference camera pose (p_r, fixed R_WT) composed with the mount X_TC
     (``mapping="exact"``), or the paper's first-order reading e_s = L_s(s_d, Z_d) R_CW (p_r - p_d)
-    (``mapping="first_order"``).  With e_p = 0 both give s_r = s_d.  ë_p in s̈_r is the left limit of
-    the held input u.  Deviation from the paper: (19)-(21) are not used as written (their matrices are
+    (``mapping="first_order"``).  With e_p = 0 both give s_r = s_d.  ë_p in s̈_r is the mean
+    acceleration over the last period, (ė_p(t_k) - ė_p(t_{k-1}))/T: for an admittance much faster than the
+    sampling (the literal D_e/K_e = 57 µs) the instantaneous ë_p sampled once per period is aliased and
+    biased, the mean is not.  Deviation from the paper: (19)-(21) are not used as written (their matrices are
     singular and their factors in the wrong order, paper-notes 4).
     """
 
@@ -121,7 +123,7 @@ class VisionAdmittanceReference(LeafSystem):
         self.DeclareVectorInputPort("F_d", 1)
         self.DeclareVectorInputPort("F_meas", 1)
         self._ports = [self.get_input_port(i) for i in range(5)]
-        # [e_p, ė_p, ∫e_f, u]
+        # [e_p, ė_p, ∫e_f, mean ë_p over the last period]
         self._x = self.DeclareDiscreteState(4)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         deps = {self.xd_ticket(), *(self.input_port_ticket(self.get_input_port(i).get_index()) for i in range(3))}
@@ -145,13 +147,14 @@ class VisionAdmittanceReference(LeafSystem):
             raise RuntimeError(f"VisionAdmittanceReference: non-finite force error at t = {context.get_time():.4f} s")
         u = self.k_p * e_f + self.k_j * integral
         x = self._Ad @ np.array([e, ed]) + self._Bd * u
-        discrete_state.get_mutable_vector(self._x).SetFromVector([x[0], x[1], integral + e_f * self._period, u])
+        edd_mean = (x[1] - ed) / self._period
+        discrete_state.get_mutable_vector(self._x).SetFromVector([x[0], x[1], integral + e_f * self._period, edd_mean])
 
     # -- outputs -------------------------------------------------------------------------------------------
     def admittance_state(self, context: Context) -> tuple[float, float, float]:
-        """e_p [m], ė_p [m/s], ë_p [m/s²] (left limit of the held input)."""
-        e, ed, _, u = context.get_discrete_state(self._x).value()
-        return e, ed, (u - self.D * ed - self.K * e) / self.B
+        """e_p [m], ė_p [m/s], ë_p [m/s²] (the mean over the last period)."""
+        e, ed, _, edd = context.get_discrete_state(self._x).value()
+        return e, ed, edd
 
     def reference_motion(self, context: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """p_r, ṗ_r, p̈_r of the tool tip [m, m/s, m/s²] in world."""
