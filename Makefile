@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/vsadmit paper --out results
+	$(BIN)/vsadmit paper --out results --report docs/results.md
 
 test: $(STAMP)
 	$(BIN)/ruff check .

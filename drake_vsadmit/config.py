@@ -14,7 +14,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
 #: Names of the controllers that :func:`drake_vsadmit.diagram.build_diagram` knows.
-CONTROLLERS = ("ltasmc",)
+CONTROLLERS = ("ltasmc", "ltasmc-noadm", "asmc", "pvfc")
 
 N_FEATURES = 8  # 4 image points, (u, v) each
 
@@ -119,9 +119,9 @@ class AdmittanceConfig:
 
     Along the surface normal: B_a ë_p + D_a ė_p + K_a e_p = k_p e_f + k_j ∫ e_f, with K_a = K_e / rho.
     rho = 1 is the paper's literal stiffness (admittance = environment, K_a = K_e); the default rho = 200 is
-    calibrated to the paper's force convergence (time constant (1/rho + k_p)/k_j = 0.31 s).  D_a and B_a
-    are not the environment's D_e = 0.57 and B_e = 0.001: with those the closed force loop has poles at
-    -283 ± 410j rad/s, which the 1 kHz sampled loop with its 2-3 ms of latency cannot follow (it bounces
+    calibrated to the paper's force convergence (time constant (1/rho + k_p)/k_j = 0.31 s, 0.27 s with D_a).
+    D_a and B_a are not the environment's D_e = 0.57 and B_e = 0.001: with those the closed force loop has
+    poles at -283 ± 410j rad/s, which the 1 kHz sampled loop with its 2-3 ms of latency cannot follow (it bounces
     off the surface); D_a = 10, B_a = 0.1 put them at -61, -35 and -3.7 rad/s (docs/modelling.md).
     The literal D_e, B_e remain available through these two fields.
     """
@@ -152,10 +152,37 @@ class LTASMCConfig:
     phi: list[float] = field(default_factory=lambda: _vec(10.0, N_FEATURES))
     mu: list[float] = field(default_factory=lambda: _vec(200.0, N_FEATURES))
     k0: list[float] = field(default_factory=lambda: _vec(0.0, N_FEATURES))
-    #: Use the auxiliary dynamic model's states in e_c and v (False: xi treated as 0).
+    #: Use the auxiliary dynamic model's states in e_c and v (False: xi treated as 0); the controller
+    #: "ltasmc-noadm" sets it False.
     use_auxiliary_dynamics: bool = True
-    control_period_s: float = 1e-3
-    #: Relative inertia error of the controller's model: M_hat = M + delta * diag(M) (eq. 54).
+
+
+@dataclass
+class ASMCConfig:
+    """Conventional adaptive SMC baseline (eq. 55, paper-notes 8): LTASMC with k̇ = a |r| ("integral") or the
+    literal static k = a |r| ("static"); everything else as LTASMC."""
+
+    a: list[float] = field(default_factory=lambda: _vec(1.0, N_FEATURES))
+    law: str = "integral"
+
+
+@dataclass
+class PVFCConfig:
+    """Parallel vision/force controller baseline (eqs. 56-57)."""
+
+    K_dv: float = 20.0
+    K_pv: float = 50.0
+    K_pf: float = 0.01
+    K_if: float = 0.03
+
+
+@dataclass
+class ControlConfig:
+    """What all controllers share: the control period and the controller's model of the arm."""
+
+    #: Control period [s] of the controller, the ADM and the saturation block (1 kHz, paper-notes 21).
+    period_s: float = 1e-3
+    #: Relative inertia error of the controllers' model: M_hat = M + delta * diag(M) (eq. 54; 0.05 in Case 3).
     inertia_uncertainty: float = 0.0
 
 
@@ -202,6 +229,9 @@ class Config:
     admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
     auxiliary_dynamics: AuxiliaryDynamicsConfig = field(default_factory=AuxiliaryDynamicsConfig)
     ltasmc: LTASMCConfig = field(default_factory=LTASMCConfig)
+    asmc: ASMCConfig = field(default_factory=ASMCConfig)
+    pvfc: PVFCConfig = field(default_factory=PVFCConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
     saturation: SaturationConfig = field(default_factory=SaturationConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
 
@@ -321,11 +351,15 @@ def _validate(c: Config) -> None:
     _vector("ltasmc.phi", lt.phi, N_FEATURES, positive=True)
     _vector("ltasmc.mu", lt.mu, N_FEATURES, positive=True)
     _vector("ltasmc.k0", lt.k0, N_FEATURES, nonneg=True)
-    _positive("ltasmc.control_period_s", lt.control_period_s)
+    _vector("asmc.a", c.asmc.a, N_FEATURES, nonneg=True)
+    _require(c.asmc.law in ("integral", "static"), "asmc.law", c.asmc.law, "'integral' or 'static'")
+    for name in ("K_dv", "K_pv", "K_pf", "K_if"):
+        _nonnegative(f"pvfc.{name}", getattr(c.pvfc, name))
+    _positive("control.period_s", c.control.period_s)
     _require(
-        _finite(lt.inertia_uncertainty) and lt.inertia_uncertainty > -1.0,
-        "ltasmc.inertia_uncertainty",
-        lt.inertia_uncertainty,
+        _finite(c.control.inertia_uncertainty) and c.control.inertia_uncertainty > -1.0,
+        "control.inertia_uncertainty",
+        c.control.inertia_uncertainty,
         "a finite number > -1",
     )
     sat = c.saturation
@@ -388,7 +422,9 @@ def replace(config: Config, **changes: object) -> Config:
     for dotted, value in changes.items():
         *parents, leaf = dotted.split(".")
         obj = new
-        for p in parents:
+        for i, p in enumerate(parents):
+            if not hasattr(obj, p) or p.startswith("_"):
+                raise ConfigError(f"unknown configuration section {'.'.join(parents[: i + 1])!r} in {dotted!r}")
             obj = getattr(obj, p)
         known = [f.name for f in dataclasses.fields(obj)] if dataclasses.is_dataclass(obj) else dir(obj)
         if leaf not in known:

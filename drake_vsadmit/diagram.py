@@ -6,12 +6,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, OutputPort
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, VectorLogSink
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.robot import ArmModel, RobotHandles, add_robot_and_surface, intrinsics_of, nominal_task_geometry
 from drake_vsadmit.systems import (
+    ASMC,
     LTASMC,
+    PVFC,
     AuxiliaryDynamics,
     CameraFeatureSensor,
     DesiredTrajectory,
@@ -33,13 +35,16 @@ class BuiltDiagram:
     logged: dict[str, tuple[str, str]] = field(default_factory=dict)
 
 
-#: What is logged at the control rate: timeseries name -> (system, output port).
+#: What is logged at the control rate: timeseries name -> (system, output port).  Controller-specific
+#: entries (k, xi, r, e_c) are chosen in build_diagram; :func:`simulate.collect_timeseries` fills the ones a
+#: controller does not have (ξ ≡ 0 without the ADM; k, r undefined, NaN, for PVFC, whose e_c is e_s).
 LOGGED_SIGNALS = {
     "state": ("plant", "state"),
     "tau_cmd": ("controller", "tau"),
     "tau_applied": ("torque_saturation", "tau_applied"),
     "s": ("camera_feature_sensor", "s"),
     "s_true": ("camera_feature_sensor", "s_true"),
+    "Z": ("camera_feature_sensor", "Z"),
     "s_d": ("desired_trajectory", "s_d"),
     "s_r": ("vision_admittance_reference", "s_r"),
     "F_n": ("force_sensor", "F_n"),
@@ -64,7 +69,7 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
     intr = intrinsics_of(config)
     p_WA = np.asarray(config.camera.features_W_m)
     R_WT, X_TC = nominal_task_geometry(config)
-    T_ctrl = config.ltasmc.control_period_s
+    T_ctrl = config.control.period_s
 
     systems: dict[str, LeafSystem] = {}
 
@@ -119,23 +124,26 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
         ),
     )
     adm_cfg = config.auxiliary_dynamics
-    adm = add("auxiliary_dynamics", AuxiliaryDynamics(adm_cfg.h1, adm_cfg.h2, n, period_s=T_ctrl))
+    model = ArmModel.from_config(config)
+    kind = config.controller
+    use_adm = kind in ("ltasmc", "asmc") and config.ltasmc.use_auxiliary_dynamics
     lt = config.ltasmc
-    controller = add(
-        "controller",
-        LTASMC(
-            ArmModel.from_config(config),
-            lt.lambda_,
-            lt.phi,
-            lt.mu,
-            lt.k0,
-            adm_cfg.h1,
-            adm_cfg.h2,
-            n_W=robot.n_W,
-            period_s=T_ctrl,
-            use_auxiliary_dynamics=lt.use_auxiliary_dynamics,
-        ),
-    )
+    if kind in ("ltasmc", "ltasmc-noadm"):
+        controller = LTASMC(
+            model, lt.lambda_, lt.phi, lt.mu, lt.k0, adm_cfg.h1, adm_cfg.h2,
+            n_W=robot.n_W, period_s=T_ctrl, use_auxiliary_dynamics=use_adm,
+        )  # fmt: skip
+    elif kind == "asmc":
+        controller = ASMC(
+            model, lt.lambda_, lt.phi, config.asmc.a, lt.k0, adm_cfg.h1, adm_cfg.h2,
+            n_W=robot.n_W, period_s=T_ctrl, use_auxiliary_dynamics=use_adm, law=config.asmc.law,
+        )  # fmt: skip
+    else:
+        pv = config.pvfc
+        controller = PVFC(
+            model, pv.K_dv, pv.K_pv, pv.K_pf, pv.K_if, n_W=robot.n_W, period_s=T_ctrl, num_features=len(p_WA) * 2
+        )
+    add("controller", controller)
     sat = config.saturation
     lo = np.asarray(sat.tau_min_Nm) if sat.enabled else np.full(n, -np.inf)
     hi = np.asarray(sat.tau_max_Nm) if sat.enabled else np.full(n, np.inf)
@@ -156,19 +164,37 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
     connect(plant.get_state_output_port(robot.arm), controller.GetInputPort("state"))
     connect(camera.GetOutputPort("s"), controller.GetInputPort("s"))
     connect(camera.GetOutputPort("Z"), controller.GetInputPort("Z"))
-    for name in ("s_r", "s_r_dot", "s_r_ddot"):
-        connect(reference.GetOutputPort(name), controller.GetInputPort(name))
-    for name in ("xi1", "xi2", "xi1_dot"):
-        connect(adm.GetOutputPort(name), controller.GetInputPort(name))
     connect(force.GetOutputPort("F_meas"), controller.GetInputPort("F_meas"))
     connect(controller.GetOutputPort("tau"), saturation.GetInputPort("tau"))
     connect(saturation.GetOutputPort("tau_applied"), plant.get_actuation_input_port(robot.arm))
-    connect(saturation.GetOutputPort("delta_tau"), adm.GetInputPort("delta_tau"))
-    connect(controller.GetOutputPort("feature_accel_map"), adm.GetInputPort("feature_accel_map"))
+    logged = {k: v for k, v in LOGGED_SIGNALS.items() if k not in ("k", "xi", "r", "e_c")}
+    if kind == "pvfc":
+        # PVFC tracks the desired features directly with its own force PI (eqs. 56-57); the reference
+        # generator stays in the diagram only so that s_r and p_r are logged alike for every controller.
+        for name in ("s_d", "s_d_dot", "s_d_ddot", "F_d"):
+            connect(desired.GetOutputPort(name), controller.GetInputPort(name))
+        logged["e_c"] = ("controller", "e_s")
+    else:
+        for name in ("s_r", "s_r_dot", "s_r_ddot"):
+            connect(reference.GetOutputPort(name), controller.GetInputPort(name))
+        logged.update(k=("controller", "k"), r=("controller", "r"), e_c=("controller", "e_c"))
+        m = 2 * len(p_WA)
+        if use_adm:
+            adm = add("auxiliary_dynamics", AuxiliaryDynamics(adm_cfg.h1, adm_cfg.h2, n, period_s=T_ctrl))
+            for name in ("xi1", "xi2", "xi1_dot"):
+                connect(adm.GetOutputPort(name), controller.GetInputPort(name))
+            connect(saturation.GetOutputPort("delta_tau"), adm.GetInputPort("delta_tau"))
+            connect(controller.GetOutputPort("feature_accel_map"), adm.GetInputPort("feature_accel_map"))
+            logged["xi"] = ("auxiliary_dynamics", "xi")
+        else:
+            # Without the auxiliary dynamic model, ξ ≡ 0 (Case 2's comparison controller).
+            zero = add("zero_auxiliary_state", ConstantVectorSource(np.zeros(m)))
+            for name in ("xi1", "xi2", "xi1_dot"):
+                connect(zero.get_output_port(), controller.GetInputPort(name))
 
     loggers: dict[str, VectorLogSink] = {}
     if log:
-        for key, (system_name, port_name) in LOGGED_SIGNALS.items():
+        for key, (system_name, port_name) in logged.items():
             port: OutputPort = (
                 plant.get_state_output_port(robot.arm)
                 if system_name == "plant"
@@ -180,4 +206,4 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
 
     diagram = builder.Build()
     diagram.set_name("vsadmit_" + config.controller)
-    return BuiltDiagram(diagram=diagram, robot=robot, systems=systems, loggers=loggers, logged=dict(LOGGED_SIGNALS))
+    return BuiltDiagram(diagram=diagram, robot=robot, systems=systems, loggers=loggers, logged=logged)

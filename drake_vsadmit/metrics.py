@@ -85,6 +85,10 @@ def compute_metrics(
     return {
         "convergence_time_s": settling_time(t, e_pos, POSITION_TOLERANCE_M, approach),
         "image_convergence_time_s": settling_time(t, e_img, IMAGE_TOLERANCE_PX, approach),
+        **{
+            f"convergence_time_{axis}_s": settling_time(t, np.abs(d[:, j]), POSITION_TOLERANCE_M, approach)
+            for j, axis in enumerate("xyz")
+        },
         "max_force_error_N": _max(np.abs(f_err[w])),
         "rms_force_error_N": _rms(f_err[w]),
         "max_tangential_error_m": _max(tangential[w]),
@@ -94,6 +98,37 @@ def compute_metrics(
         "max_abs_torque_Nm": float(np.max(np.abs(ts["tau_cmd"]))),
         "saturated_fraction": saturated_fraction(ts["tau_cmd"], lo, hi),
         "final_force_error_N": float(abs(f_err[-1])),
+        "force_convergence_time_s": force_convergence_time(
+            t, ts["F_n"], ts["F_d"], config.trajectory.force_start_s, config.trajectory.force_N
+        ),
+        "torque_power_above_50Hz_Nm2": torque_power_above(t[w], ts["tau_cmd"][w]) if w.sum() > 3 else math.nan,
         "steady_window_start_s": float(steady_window[0]),
         "steady_window_end_s": float(min(steady_window[1], t[-1])),
     }
+
+
+FORCE_TOLERANCE_FRACTION = 0.05
+CHATTER_CUTOFF_HZ = 50.0
+
+
+def torque_power_above(t: np.ndarray, tau: np.ndarray, cutoff_hz: float = CHATTER_CUTOFF_HZ) -> float:
+    """Chattering as spectral power: Σ_j mean_t τ_j,hp(t)² [Nm²], τ_hp the part of τ above ``cutoff_hz``.
+
+    Computed with the FFT of each joint's torque on the (uniform) sample grid; by Parseval it is the
+    mean-square of the high-pass-filtered torque, summed over joints.
+    """
+    if len(t) < 4:
+        return math.nan
+    dt = float(np.median(np.diff(t)))
+    X = np.fft.rfft(tau - tau.mean(axis=0), axis=0)
+    f = np.fft.rfftfreq(len(t), dt)
+    X[f <= cutoff_hz] = 0.0
+    hp = np.fft.irfft(X, n=len(t), axis=0)
+    return float(np.sum(np.mean(hp**2, axis=0)))
+
+
+def force_convergence_time(t: np.ndarray, F: np.ndarray, F_d: np.ndarray, start_s: float, F_cmd: float) -> float:
+    """Time after the force command starts until |F - F_d| stays below 5 % of the command [s]."""
+    err = np.abs(F - F_d)
+    settle = settling_time(t, err, FORCE_TOLERANCE_FRACTION * F_cmd, (start_s, float(t[-1]) + 1.0))
+    return settle - start_s if math.isfinite(settle) else math.nan

@@ -139,3 +139,141 @@ def _save(fig, path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The paper's figures across runs (``vsadmit paper``); each takes time series dictionaries by controller.
+
+PAPER_ORDER = ("ltasmc", "asmc", "pvfc")
+LABELS = {"ltasmc": "LTASMC", "ltasmc-noadm": "LTASMC w/o ADM", "asmc": "ASMC", "pvfc": "PVFC"}
+
+
+def load_timeseries(path: Path) -> dict[str, np.ndarray]:
+    """A run's ``timeseries.npz`` as a dictionary."""
+    with np.load(Path(path)) as data:
+        return {k: data[k] for k in data.files}
+
+
+def fig4_case1(runs: dict[str, dict[str, np.ndarray]], config: Config | None = None):
+    """Fig. 4: per controller (rows) image-plane trajectories, position errors and input torques."""
+    names = [c for c in PAPER_ORDER if c in runs]
+    fig, axes = plt.subplots(len(names), 3, figsize=(15, 4.2 * len(names)), squeeze=False)
+    for row, c in enumerate(names):
+        plot_image_plane(runs[c], axes[row, 0], config)
+        plot_position_errors(runs[c], axes[row, 1])
+        plot_joint_torques(runs[c], axes[row, 2], config)
+        for ax in axes[row]:
+            ax.set_title(f"{LABELS[c]}: {ax.get_title()}")
+    fig.suptitle("Case 1 (paper Fig. 4)")
+    fig.tight_layout()
+    return fig
+
+
+def fig5_force(case1: dict[str, dict[str, np.ndarray]], case3: dict[str, dict[str, np.ndarray]]):
+    """Fig. 5: normal force against the command, Case 1 (a) and Case 3 (b)."""
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
+    for ax, runs, title in ((axes[0], case1, "(a) Case 1"), (axes[1], case3, "(b) Case 3, seed 0")):
+        for c in PAPER_ORDER:
+            if c in runs:
+                ax.plot(runs[c]["t"], runs[c]["F_n"], lw=1.0, label=LABELS[c])
+        any_run = next(iter(runs.values()), None)
+        if any_run is not None:
+            ax.plot(any_run["t"], any_run["F_d"], "r--", lw=1.0, label="F_d")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("F_n [N]")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Force against command (paper Fig. 5)")
+    fig.tight_layout()
+    return fig
+
+
+def fig6_case2_errors(with_adm: dict[str, np.ndarray], without: dict[str, np.ndarray], t_end: float = 3.0):
+    """Fig. 6: Case 2 position errors per axis with and without the ADM (approach phase)."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    for j, axis in enumerate("xyz"):
+        ax = axes[j]
+        for ts, label, style in ((with_adm, "with ADM", "-"), (without, "without ADM", "--")):
+            m = ts["t"] <= t_end
+            ax.plot(ts["t"][m], (ts["p_tool"] - ts["p_d"])[m, j], style, lw=1.2, label=label)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"e_{axis} [m]")
+        ax.set_title(f"{axis}-axis")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Case 2: tracking errors of LTASMC with and without the auxiliary dynamic model (paper Fig. 6)")
+    fig.tight_layout()
+    return fig
+
+
+def fig7_case2_torques(
+    with_adm: dict[str, np.ndarray], without: dict[str, np.ndarray], config: Config, t_end: float = 3.0
+):
+    """Fig. 7: Case 2 applied torques with and without the ADM, saturation bounds drawn."""
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.5), sharey=True)
+    for ax, ts, title in ((axes[0], with_adm, "with ADM"), (axes[1], without, "without ADM")):
+        m = ts["t"] <= t_end
+        sub = {k: (v[m] if isinstance(v, np.ndarray) and len(v) == len(m) else v) for k, v in ts.items()}
+        plot_joint_torques(sub, ax, config, key="tau_applied")
+        ax.set_title(f"{title}: applied torque")
+    fig.suptitle("Case 2: input torques (paper Fig. 7)")
+    fig.tight_layout()
+    return fig
+
+
+def fig8_case3(runs: dict[str, dict[str, np.ndarray]], config: Config | None = None):
+    """Fig. 8: Case 3 tracking errors (a-c) and input torques (d-f) per controller."""
+    names = [c for c in PAPER_ORDER if c in runs]
+    fig, axes = plt.subplots(2, len(names), figsize=(5 * len(names), 8), squeeze=False)
+    for col, c in enumerate(names):
+        plot_position_errors(runs[c], axes[0, col])
+        plot_joint_torques(runs[c], axes[1, col], config)
+        axes[0, col].set_title(f"{LABELS[c]}: position error")
+        axes[1, col].set_title(f"{LABELS[c]}: commanded torque")
+    fig.suptitle("Case 3, seed 0 (paper Fig. 8)")
+    fig.tight_layout()
+    return fig
+
+
+def fig_gains(runs: dict[str, dict[str, np.ndarray]]):
+    """Not in the paper: adaptive gains k(t) of LTASMC and ASMC."""
+    names = [c for c in ("ltasmc", "asmc") if c in runs]
+    fig, axes = plt.subplots(1, len(names), figsize=(7 * len(names), 4), squeeze=False)
+    for ax, c in zip(axes[0], names, strict=True):
+        plot_adaptive_gains(runs[c], ax)
+        ax.set_yscale("symlog", linthresh=1e-4)
+        ax.set_title(f"{LABELS[c]}: adaptive gains k(t)")
+    fig.tight_layout()
+    return fig
+
+
+def fig_adm_state_and_torques(ts: dict[str, np.ndarray], config: Config, t_end: float = 3.0):
+    """Not in the paper: the ADM state ξ′₁ and commanded against applied torque (Case 2, LTASMC)."""
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
+    m = ts["t"] <= t_end
+    k = ts["xi"].shape[1] // 2
+    axes[0].plot(ts["t"][m], ts["xi"][m, :k], lw=0.9)
+    axes[0].set_title("ADM state ξ'₁ [px]")
+    axes[0].set_xlabel("t [s]")
+    axes[0].grid(alpha=0.3)
+    for j in range(ts["tau_cmd"].shape[1]):
+        color = COLORS[j % len(COLORS)]
+        axes[1].plot(ts["t"][m], ts["tau_cmd"][m, j], "--", color=color, lw=0.8)
+        axes[1].plot(ts["t"][m], ts["tau_applied"][m, j], "-", color=color, lw=1.0, label=f"joint {j + 1}")
+    if config.saturation.enabled:
+        for b in (max(config.saturation.tau_max_Nm), min(config.saturation.tau_min_Nm)):
+            axes[1].axhline(b, color="k", ls=":", lw=0.8)
+    axes[1].set_title("commanded (dashed) and applied (solid) torque [Nm]")
+    axes[1].set_xlabel("t [s]")
+    axes[1].grid(alpha=0.3)
+    axes[1].legend(fontsize=7, ncol=2)
+    fig.suptitle("Case 2, LTASMC with ADM")
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, path: Path) -> Path:
+    """Save a figure as PNG and close it."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return _save(fig, Path(path))

@@ -238,10 +238,13 @@ class ArmModel:
         add_arm(plant, config.robot)
         plant.Finalize()
         check_joint_count(plant, config.robot)
-        delta = config.ltasmc.inertia_uncertainty if inertia_uncertainty is None else inertia_uncertainty
+        delta = config.control.inertia_uncertainty if inertia_uncertainty is None else inertia_uncertainty
         return cls(plant, config.robot.camera_frame, config.robot.tool_tip_frame, intrinsics_of(config), delta)
 
     def set_state(self, q: np.ndarray, v: np.ndarray) -> None:
+        # Drake aborts (SystemExit) on non-finite positions; raise an ordinary error that says what was wrong.
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise RuntimeError(f"ArmModel: non-finite joint state q = {q}, v = {v}")
         self.plant.SetPositions(self.context, q)
         self.plant.SetVelocities(self.context, v)
 
@@ -256,6 +259,15 @@ class ArmModel:
         W = self.plant.world_frame()
         J = self.plant.CalcJacobianSpatialVelocity(
             self.context, JacobianWrtVariable.kV, self.camera_frame, self._zero3, W, self.camera_frame
+        )
+        return np.vstack((J[3:], J[:3]))
+
+    def tool_jacobian(self) -> np.ndarray:
+        """6 x n spatial Jacobian of the contact frame, rows [translational; rotational], in world, at the
+        state last set."""
+        W = self.plant.world_frame()
+        J = self.plant.CalcJacobianSpatialVelocity(
+            self.context, JacobianWrtVariable.kV, self.contact_frame, self._zero3, W, W
         )
         return np.vstack((J[3:], J[:3]))
 

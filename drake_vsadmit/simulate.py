@@ -60,6 +60,11 @@ def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
         else:
             out[key] = data[:, 0] if data.shape[1] == 1 else data
     out["t"] = t
+    # Signals a controller does not have (see diagram.LOGGED_SIGNALS).
+    m = out["s"].shape[1]
+    out.setdefault("xi", np.zeros((len(t), 2 * m)))
+    out.setdefault("k", np.full((len(t), m), np.nan))
+    out.setdefault("r", np.full((len(t), m), np.nan))
     return out
 
 

@@ -81,7 +81,9 @@ class CameraFeatureSensor(LeafSystem):
         """Noise-free features s (2N, px) and depths Z (N, m) seen from camera pose X_WC."""
         p = points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), self._p_WA)
         Z = p[:, 2].copy()
-        s = project(p, self._intr) if np.all(Z > 0) else np.full(2 * len(Z), np.nan)
+        s = np.full(2 * len(Z), np.nan)  # points behind the camera have no projection
+        front = Z > 0
+        s[np.repeat(front, 2)] = project(p[front], self._intr)
         return s, Z
 
     def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:

@@ -101,8 +101,9 @@ class LTASMC(LeafSystem):
 
     ``tau`` (n, Nm) is held until the next tick.  ``feature_accel_map`` = J_s M̂⁻¹ (m·n, row-major) of
     the same tick, for the auxiliary dynamics' Δr = J_s M̂⁻¹ Δτ (eq. 23, paper-notes 2).  ``r``, ``k``,
-    ``e_c`` are for logs.  At initialization τ = C q̇ - g (gravity compensation) and k = k0; the first
-    full control update is at t = period_s.  ``use_auxiliary_dynamics=False`` treats ξ as 0 (the
+    ``e_c`` are for logs.  At initialization τ = C q̇ - g (gravity compensation) and k = k0 (the sensors
+    sample at initialization too, simultaneously); the periodic update at t = 0 then computes the first
+    full control from those samples.  ``use_auxiliary_dynamics=False`` treats ξ as 0 (the
     "without ADM" controller of Case 2).  ``adaptive_law`` selects (34) ("leakage", this controller) or
     the conventional laws of the ASMC baseline (eq. 55, paper-notes 8).
     """

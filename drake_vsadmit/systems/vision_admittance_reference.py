@@ -11,7 +11,7 @@ from scipy.linalg import expm
 from drake_vsadmit.geometry.camera import (
     PinholeIntrinsics,
     features_of_translating_camera,
-    interaction_matrix,
+    project_with_derivatives,
 )
 
 MAPPINGS = ("exact", "first_order")
@@ -71,12 +71,15 @@ class VisionAdmittanceReference(LeafSystem):
     The reference features s_r, ṡ_r, s̈_r (2N; px, px/s, px/s²) are the projections of the world points
     seen from the reference camera pose (p_r, fixed R_WT) composed with the mount X_TC
     (``mapping="exact"``), or the paper's first-order reading e_s = L_s(s_d, Z_d) R_CW (p_r - p_d)
-    (``mapping="first_order"``).  With e_p = 0 both give s_r = s_d.  ë_p in s̈_r is the mean
+    (``mapping="first_order"``, with its time derivatives taken along the moving s_d).  With e_p = 0 both
+    give s_r = s_d.  ë_p in s̈_r is the mean
     acceleration over the last period, (ė_p(t_k) - ė_p(t_{k-1}))/T: for an admittance much faster than the
     sampling (the literal D_e/K_e = 57 µs) the instantaneous ë_p sampled once per period is aliased and
     biased, the mean is not.  Deviation from the paper: (19)-(21) are not used as written (their matrices are
     singular and their factors in the wrong order, paper-notes 4).
     """
+
+    _FIRST_ORDER_STEP_M = 1e-5  # central-difference step for the first-order mapping's derivative
 
     def __init__(
         self,
@@ -170,17 +173,26 @@ class VisionAdmittanceReference(LeafSystem):
         if self._mapping == "exact":
             s, sd, sdd, _ = features_of_translating_camera(self._R_WC, p + self._p_TC_W, v, a, self._p_WA, self._intr)
             return s, sd, sdd
-        # First order: s_r = s_d + L_s^v R_CW (p_r - p_d), with L_s^v the translational part of L_s.
+        # First order (the paper's reading): s_r = s_d + e_p g(t), g = ∂π/∂p_C · m with m = R_CW n the
+        # camera-frame displacement of the points per unit e_p (constant: the orientation is fixed).  g and
+        # its time derivatives are central differences of the exact projection along m (error O(h²)),
+        # because g changes with t through the desired points: ṡ_r = ṡ_d + ġ e + g ė and
+        # s̈_r = s̈_d + g̈ e + 2 ġ ė + g ë.
         e, ed, edd = self.admittance_state(context)
         p_d = p + e * self._n_W
         v_d = v + ed * self._n_W
         a_d = a + edd * self._n_W
-        s_d, sd_d, sdd_d, Z_d = features_of_translating_camera(
-            self._R_WC, p_d + self._p_TC_W, v_d, a_d, self._p_WA, self._intr
-        )
-        Lv = interaction_matrix(s_d, Z_d, self._intr)[:, :3]
-        g = Lv @ (self._R_WC.T @ (-self._n_W))
-        return s_d + g * e, sd_d + g * ed, sdd_d + g * edd
+        R = self._R_WC
+        pts = (self._p_WA - (p_d + self._p_TC_W)) @ R
+        pdot = np.tile(-(R.T @ v_d), (len(pts), 1))
+        pddot = np.tile(-(R.T @ a_d), (len(pts), 1))
+        m = R.T @ self._n_W
+        h = self._FIRST_ORDER_STEP_M
+        s_d, sd_d, sdd_d = project_with_derivatives(pts, pdot, pddot, self._intr)
+        plus = project_with_derivatives(pts + h * m, pdot, pddot, self._intr)
+        minus = project_with_derivatives(pts - h * m, pdot, pddot, self._intr)
+        g, gd, gdd = ((hi - lo) / (2.0 * h) for hi, lo in zip(plus, minus, strict=True))
+        return s_d + g * e, sd_d + gd * e + g * ed, sdd_d + gdd * e + 2.0 * gd * ed + g * edd
 
     def _calc_features_cache(self, context: Context, value: AbstractValue) -> None:
         value.set_value(np.vstack(self.reference_features(context)))

@@ -1,0 +1,189 @@
+"""Batches of runs: the paper's run matrix, parallel execution over processes, and statistics over seeds.
+
+Each run is independent and deterministic for its configuration (every random draw comes from its seed),
+so running in parallel changes nothing but the wall time.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from drake_vsadmit.config import Config, case_path, load_config, replace
+
+#: The noise of Case 3 (paper-notes 15), switched on in Case 1 as a control experiment.
+NOISE_STD = 10.0 ** (-32.0 / 20.0)
+CASE1_NOISE_CHANGES = {"camera.pixel_noise_std_px": NOISE_STD, "force_sensor.noise_std_N": NOISE_STD}
+
+PAPER_CONTROLLERS = ("ltasmc", "asmc", "pvfc")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One simulation: a case file, a controller, a seed and dotted-path configuration changes."""
+
+    group: str
+    case: str
+    controller: str
+    seed: int = 0
+    changes: tuple[tuple[str, object], ...] = ()
+    duration_s: float | None = None
+    save_timeseries: bool = True
+
+    @property
+    def name(self) -> str:
+        return f"{self.group}/{self.controller}/seed{self.seed}"
+
+    def config(self) -> Config:
+        config = load_config(case_path(self.case))
+        changes: dict[str, object] = {"controller": self.controller, "seed": self.seed, **dict(self.changes)}
+        if self.duration_s is not None:
+            changes["simulation.duration_s"] = float(self.duration_s)
+        return replace(config, **changes)
+
+
+@dataclass
+class RunOutcome:
+    spec: RunSpec
+    metrics: dict[str, object]
+    out_dir: Path | None
+    stability: dict[str, object] | None = None
+    error: str | None = None
+
+
+def paper_runs(seeds: int = 10, duration_s: float | None = None) -> list[RunSpec]:
+    """The run matrix of ``vsadmit paper``: Section 5's three cases plus the readings that change results."""
+    specs: list[RunSpec] = []
+    for c in PAPER_CONTROLLERS:
+        specs.append(RunSpec("case1", "case1", c, duration_s=duration_s))
+    specs += [
+        RunSpec("case1_asmc_static", "case1", "asmc", changes=(("asmc.law", "static"),), duration_s=duration_s),
+        RunSpec("case1_rho1", "case1", "ltasmc", changes=(("admittance.rho", 1.0),), duration_s=duration_s),
+        RunSpec("case1_literal", "case1_literal", "ltasmc", duration_s=duration_s),
+        RunSpec("case1_first_order", "case1", "ltasmc", changes=(("admittance.feature_mapping", "first_order"),),
+                duration_s=duration_s),
+    ]  # fmt: skip
+    for c in ("ltasmc", "ltasmc-noadm"):
+        specs.append(RunSpec("case2", "case2", c, duration_s=duration_s))
+    for seed in range(seeds):
+        for c in PAPER_CONTROLLERS:
+            specs.append(RunSpec("case3", "case3", c, seed=seed, duration_s=duration_s, save_timeseries=seed == 0))
+            specs.append(
+                RunSpec("case1_noise", "case1", c, seed=seed, changes=tuple(CASE1_NOISE_CHANGES.items()),
+                        duration_s=duration_s, save_timeseries=seed == 0)
+            )  # fmt: skip
+    return specs
+
+
+def _json_safe(x: object) -> object:
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, np.generic):
+        return _json_safe(x.item())
+    return x
+
+
+def execute(spec: RunSpec, out_root: Path | None, plot: bool = True, stability: bool = True) -> RunOutcome:
+    """Run one spec (in this process); write its folder under out_root if it saves its time series."""
+    from drake_vsadmit.cli import run_case  # noqa: PLC0415 (avoids an import cycle)
+
+    config = spec.config()
+    out_dir = None
+    if out_root is not None and spec.save_timeseries:
+        out_dir = Path(out_root) / spec.group / spec.controller
+        if spec.seed:
+            out_dir = out_dir / f"seed{spec.seed}"
+    try:
+        metrics, ts = run_case(
+            config, out_dir, plot=plot and out_dir is not None, tag=spec.name, return_timeseries=True
+        )
+    except Exception as e:  # reported, not hidden: the report says which run failed and why
+        return RunOutcome(spec, {}, out_dir, error=f"{type(e).__name__}: {e}")
+    report = None
+    if stability and spec.controller == "ltasmc" and spec.seed == 0:
+        from drake_vsadmit.stability import stability_report  # noqa: PLC0415
+
+        report = _json_safe(stability_report(ts, config).to_dict())
+        if out_dir is not None:
+            (out_dir / "stability.json").write_text(json.dumps(report, indent=2) + "\n")
+    return RunOutcome(spec, metrics, out_dir, stability=report)
+
+
+def _execute_star(args: tuple) -> RunOutcome:
+    return execute(*args)
+
+
+def run_all(
+    specs: list[RunSpec], out_root: Path | None, workers: int | None = None, plot: bool = True, progress=print
+) -> list[RunOutcome]:
+    """Run specs in parallel over processes; results come back in the order of ``specs``."""
+    workers = workers or max(1, os.cpu_count() or 1)
+    jobs = [(s, out_root, plot) for s in specs]
+    outcomes: list[RunOutcome | None] = [None] * len(specs)
+    if workers == 1:
+        for i, job in enumerate(jobs):
+            outcomes[i] = _execute_star(job)
+            progress(f"[{i + 1}/{len(specs)}] {specs[i].name}")
+        return outcomes  # type: ignore[return-value]
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(_execute_star, job): i for i, job in enumerate(jobs)}
+        done = 0
+        for fut in concurrent.futures.as_completed(futures):
+            i = futures[fut]
+            outcomes[i] = fut.result()
+            done += 1
+            progress(
+                f"[{done}/{len(specs)}] {specs[i].name}"
+                + (f"  FAILED: {outcomes[i].error}" if outcomes[i].error else "")
+            )
+    return outcomes  # type: ignore[return-value]
+
+
+@dataclass
+class Summary:
+    """Mean and 95 % confidence interval (Student t) of one metric over n runs."""
+
+    mean: float
+    low: float
+    high: float
+    n: int
+    values: list[float] = field(default_factory=list)
+
+    def text(self, fmt: str = "{:.3g}") -> str:
+        if self.n == 0 or not math.isfinite(self.mean):
+            return "n/a"
+        if self.n == 1:
+            return fmt.format(self.mean)
+        return f"{fmt.format(self.mean)} [{fmt.format(self.low)}, {fmt.format(self.high)}]"
+
+
+def summarize(values: list[float]) -> Summary:
+    """Mean and 95 % CI of the finite values (NaN runs, e.g. never converged, are counted out and listed)."""
+    v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if len(v) == 0:
+        return Summary(math.nan, math.nan, math.nan, 0, list(values))
+    mean = float(v.mean())
+    if len(v) == 1:
+        return Summary(mean, mean, mean, 1, list(values))
+    half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
+    return Summary(mean, mean - half, mean + half, len(v), list(values))
+
+
+def group_metrics(outcomes: list[RunOutcome]) -> dict[tuple[str, str], list[dict[str, object]]]:
+    """Metrics dictionaries grouped by (group, controller)."""
+    groups: dict[tuple[str, str], list[dict[str, object]]] = {}
+    for o in outcomes:
+        if o.error is None:
+            groups.setdefault((o.spec.group, o.spec.controller), []).append(o.metrics)
+    return groups

@@ -1,0 +1,76 @@
+"""ASMC: the conventional adaptive sliding-mode baseline (paper eq. 55, Controller 2)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_vsadmit.robot import ArmModel
+from drake_vsadmit.systems.ltasmc import LTASMC
+
+ASMC_LAWS = ("integral", "static")
+
+
+class ASMC(LTASMC):
+    """LTASMC with the conventional adaptive law in place of the leakage law (34).
+
+    .. pydrake_system::
+
+        name: ASMC
+        input_ports:
+        - state
+        - s
+        - Z
+        - s_r
+        - s_r_dot
+        - s_r_ddot
+        - xi1
+        - xi2
+        - xi1_dot
+        - F_meas
+        output_ports:
+        - tau
+        - feature_accel_map
+        - r
+        - k
+        - e_c
+
+    Eq. (55) reads k_i = a_i |r_i| with a_i = 1, "other elements the same as Controller 1" (the same
+    sliding variable, auxiliary dynamics and computed-torque form; ports and units as :class:`LTASMC`).
+    Read literally it is a static gain; the conventional adaptive law of the paper's reference is
+    k̇_i = a_i |r_i| (paper-notes 8).  ``law="integral"`` (default) integrates it exactly over a tick,
+    ``law="static"`` is the literal k = a |r|.
+    """
+
+    def __init__(
+        self,
+        model: ArmModel,
+        lam: np.ndarray,
+        phi: np.ndarray,
+        a: np.ndarray,
+        k0: np.ndarray,
+        h1: np.ndarray,
+        h2: np.ndarray,
+        n_W: np.ndarray = (0.0, 0.0, 1.0),
+        period_s: float = 1e-3,
+        use_auxiliary_dynamics: bool = True,
+        law: str = "integral",
+    ):
+        if law not in ASMC_LAWS:
+            raise ValueError(f"ASMC: law must be one of {ASMC_LAWS}, got {law!r}")
+        a = np.asarray(a, dtype=float)
+        if np.any(a < 0):
+            raise ValueError(f"ASMC: a must be >= 0, got {a}")
+        super().__init__(
+            model,
+            lam,
+            phi,
+            np.ones(len(a)),  # μ is not used by these laws
+            k0,
+            h1,
+            h2,
+            n_W=n_W,
+            period_s=period_s,
+            use_auxiliary_dynamics=use_auxiliary_dynamics,
+            adaptive_law=law,
+            a=a,
+        )

@@ -1,0 +1,152 @@
+"""PVFC: the parallel vision/force controller baseline (paper eqs. 56-57, Controller 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from drake_vsadmit.robot import ArmModel
+
+
+def pvfc_torque(
+    M: np.ndarray,
+    Cv: np.ndarray,
+    tau_g: np.ndarray,
+    J_s: np.ndarray,
+    Jdot_s_v: np.ndarray,
+    J_tool: np.ndarray,
+    J_tip: np.ndarray,
+    n_W: np.ndarray,
+    a_vision: np.ndarray,
+    a_force: float,
+    F_n: float,
+) -> np.ndarray:
+    """τ = τ₀ + τ₁ + τ₂ of eq. (57) in joint space.
+
+    τ₀ = J_sᵀ(C̄ ṡ + ḡ + J̄ᵀF_e) = -M J_s⁺ J̇_s q̇ + C q̇ + g + Jᵀ F_e (J_sᵀ J_s⁺ᵀ = I; M J̇_s⁺ ṡ =
+    -M J_s⁺ J̇_s q̇), τ₁ = M̂ J_s⁺ a_vision, τ₂ = -M̂ J⁺ [a_force n; 0] with J the tool's spatial Jacobian
+    ([translational; rotational] rows, 6 x n) and the force "acceleration" a_force = K_pf e_f + K_if ∫e_f
+    along the plane normal n, as the paper writes it (units of m/s² per the gains).  Here M is the
+    controller's M̂ throughout (the paper's M and M̂ in τ₀, τ₁ coincide for the model the controller has).
+    """
+    JtJ = J_s.T @ J_s
+    qdd_vision = np.linalg.solve(JtJ, J_s.T @ (a_vision - Jdot_s_v))
+    wrench_acc = np.concatenate((a_force * n_W, np.zeros(3)))
+    qdd_force = np.linalg.lstsq(J_tool, wrench_acc, rcond=None)[0]
+    return M @ (qdd_vision - qdd_force) + Cv - tau_g - J_tip.T @ (F_n * n_W)
+
+
+class PVFC(LeafSystem):
+    """Parallel vision/force control: a feature-space PD on the desired features plus a Cartesian PI on force.
+
+    .. pydrake_system::
+
+        name: PVFC
+        input_ports:
+        - state
+        - s
+        - Z
+        - s_d
+        - s_d_dot
+        - s_d_ddot
+        - F_d
+        - F_meas
+        output_ports:
+        - tau
+        - e_s
+
+    Eqs. (56)-(57) with e_s = s - s_d, the tracking error of the desired features (paper-notes 9; not the
+    admittance's s_r - s_d), a_vision = s̈_d - K_dv ė_s - K_pv e_s (px/s²), and the force PI
+    a_force = K_pf e_f + K_if ∫e_f with e_f = F_d - F_meas (N) (:func:`pvfc_torque`); F_e in (57) is the
+    reaction of the plane on the tool, +F_n n (paper-notes 7), so e_f > 0 accelerates the tool into the
+    plane.  Discrete at ``period_s`` with zero-order hold; the force integral is its state.  Because PVFC
+    tracks the surface path itself, it holds the penetration that F_d needs only through the force
+    integral.  ``tau`` (n, Nm), ``e_s`` (m, px) for logs.  At initialization τ = C q̇ - g.
+    """
+
+    def __init__(
+        self,
+        model: ArmModel,
+        K_dv: float,
+        K_pv: float,
+        K_pf: float,
+        K_if: float,
+        n_W: np.ndarray = (0.0, 0.0, 1.0),
+        period_s: float = 1e-3,
+        num_features: int = 8,
+    ):
+        super().__init__()
+        for name, v in (("K_dv", K_dv), ("K_pv", K_pv), ("K_pf", K_pf), ("K_if", K_if)):
+            if not v >= 0:
+                raise ValueError(f"PVFC: {name} must be >= 0, got {v}")
+        if not period_s > 0:
+            raise ValueError(f"PVFC: period_s must be > 0, got {period_s}")
+        self._model = model
+        self._gains = (float(K_dv), float(K_pv), float(K_pf), float(K_if))
+        n_W = np.asarray(n_W, dtype=float)
+        self._n_W = n_W / np.linalg.norm(n_W)
+        self._period = float(period_s)
+        n = model.num_joints
+        m = int(num_features)
+        self._n = n
+        self.DeclareVectorInputPort("state", 2 * n)
+        self.DeclareVectorInputPort("s", m)
+        self.DeclareVectorInputPort("Z", m // 2)
+        for name in ("s_d", "s_d_dot", "s_d_ddot"):
+            self.DeclareVectorInputPort(name, m)
+        self.DeclareVectorInputPort("F_d", 1)
+        self.DeclareVectorInputPort("F_meas", 1)
+        self._ports = [self.get_input_port(i) for i in range(self.num_input_ports())]
+        self._tau = self.DeclareDiscreteState(n)
+        self._e_s = self.DeclareDiscreteState(m)
+        self._integral = self.DeclareDiscreteState(1)
+        self.DeclareStateOutputPort("tau", self._tau)
+        self.DeclareStateOutputPort("e_s", self._e_s)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+
+    @property
+    def model(self) -> ArmModel:
+        return self._model
+
+    def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
+        x = self._ports[0].Eval(context)
+        self._model.set_state(x[: self._n], x[self._n :])
+        plant, ctx = self._model.plant, self._model.context
+        tau = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+
+    def control(self, context: Context) -> tuple[np.ndarray, np.ndarray, float]:
+        """τ, e_s and the force error e_f from the current inputs and force integral."""
+        x, s, Z, s_d, s_d_dot, s_d_ddot, F_d, F = (port.Eval(context) for port in self._ports)
+        n = self._n
+        fd = self._model.evaluate(x[:n], x[n:], s, Z)
+        K_dv, K_pv, K_pf, K_if = self._gains
+        e_s = s - s_d
+        a_vision = s_d_ddot - K_dv * (fd.s_dot - s_d_dot) - K_pv * e_s
+        e_f = float(F_d[0] - F[0])
+        integral = context.get_discrete_state(self._integral).value()[0]
+        a_force = K_pf * e_f + K_if * integral
+        tau = pvfc_torque(
+            fd.M,
+            fd.Cv,
+            fd.tau_g,
+            fd.J_s,
+            fd.Jdot_s_v,
+            self._model.tool_jacobian(),
+            fd.J_tip,
+            self._n_W,
+            a_vision,
+            a_force,
+            float(F[0]),
+        )
+        if not np.all(np.isfinite(tau)):
+            raise RuntimeError(f"PVFC: non-finite torque {tau} at t = {context.get_time():.4f} s")
+        return tau, e_s, e_f
+
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        tau, e_s, e_f = self.control(context)
+        integral = context.get_discrete_state(self._integral).value()[0]
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+        discrete_state.get_mutable_vector(self._e_s).SetFromVector(e_s)
+        discrete_state.get_mutable_vector(self._integral).SetAtIndex(0, integral + e_f * self._period)
