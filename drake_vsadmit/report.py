@@ -111,6 +111,8 @@ def verdicts(outcomes: list[RunOutcome]) -> list[Verdict]:
     L, A, P = "ltasmc", "asmc", "pvfc"
 
     def add(claim: str, where: str, verdict: str, evidence: str) -> None:
+        if "n/a" in evidence:  # a run this claim needs is missing, failed, or too short for the metric
+            verdict = "not evaluated (missing data: " + evidence.count("n/a").__str__() + " value(s) n/a)"
         out.append(Verdict(claim, where, verdict, evidence))
 
     # Case 1
@@ -257,23 +259,48 @@ def verdict_table(vs: list[Verdict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _num(x: object, fmt: str = "{:.3g}") -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
+
+
 def stability_section(outcomes: list[RunOutcome]) -> str:
-    lines = []
-    for o in outcomes:
-        if o.stability is None:
-            continue
-        lines.append(f"### {o.spec.group} / {CONTROLLER_NAMES.get(o.spec.controller, o.spec.controller)}\n")
-        lines.append("| quantity | value |\n|---|---|")
-        for k, value in o.stability.items():
-            text = str(value)
-            if isinstance(value, list):
-                text = ", ".join(f"{x:.3g}" if isinstance(x, float) else str(x) for x in value[:6])
-                text += ", …" if len(value) > 6 else ""
-            elif isinstance(value, float):
-                text = f"{value:.4g}"
-            lines.append(f"| {k} | {text} |")
-        lines.append("")
-    return "\n".join(lines) if lines else "No stability check was run.\n"
+    """A compact table per LTASMC run of the stability check (drake_vsadmit/stability.py)."""
+    runs = [o for o in outcomes if o.stability is not None]
+    if not runs:
+        return "No stability check was run.\n"
+    header = "| quantity | " + " | ".join(o.spec.group for o in runs) + " |"
+    lines = [header, "|---|" + "---|" * len(runs)]
+
+    def row(label: str, get) -> None:
+        lines.append(f"| {label} | " + " | ".join(get(o.stability) for o in runs) + " |")
+
+    def check(d: dict, which: str, key: str, field: str, fmt: str = "{:.3g}") -> str:
+        return _num((d.get(which) or {}).get(key, {}).get(field), fmt)
+
+    row("k̄ (max over the run of |J_s M⁻¹ τ_d|), max entry [px/s²]", lambda d: _num(max(d["k_bar"] or [0.0])))
+    row("ζ = ½ k̄ᵀ μ k̄", lambda d: _num(d["zeta"]))
+    row("Θ as the paper defines it (min over the run)", lambda d: _num(d["theta_paper_min"]))
+    row("Θ consistent with V of eq. 44: min(2λ(Φ), λ(μ))", lambda d: _num(d["theta_consistent"]))
+    for key, label in (("window", "steady window"), ("after_transient", "after the 3 s transient")):
+        row(
+            f"V̇ + ΘV ≤ ζ holds, paper's Θ, {label} (fraction)", lambda d, k=key: check(d, "checks", k, "fraction_holds")
+        )
+        row(f"max violation V̇ + ΘV − ζ, paper's Θ, {label}", lambda d, k=key: check(d, "checks", k, "max_violation"))
+        row(
+            f"V̇ + ΘV ≤ ζ holds, consistent Θ, {label} (fraction)",
+            lambda d, k=key: check(d, "checks_consistent", k, "fraction_holds"),
+        )
+    row("largest Θ that holds over the window (observed)", lambda d: check(d, "checks", "window", "theta_observed"))
+    row("bound (49) on ‖r‖ (paper's Θ, λ_min(M̄) on range(J_s))", lambda d: _num(d["r_bound_eq49"]))
+    row("bound on ‖r‖ with the consistent Θ", lambda d: _num(d["r_bound_consistent"]))
+    row("observed max ‖r‖ in the window [px/s]", lambda d: _num(d["max_norm_r_window"]))
+    row("observed max |r_i| in the window [px/s]", lambda d: _num(d["max_abs_r_window"]))
+    row(
+        "k̄ from the residual |ṙ + K sgn r + Φ r|, max entry",
+        lambda d: _num(max([x for x in (d.get("k_bar_residual_window") or []) if x is not None] or [math.nan])),
+    )
+    row("bound on ‖r‖, consistent Θ, residual k̄", lambda d: _num(d.get("r_bound_consistent_residual")))
+    return "\n".join(lines) + "\n"  # fmt: skip
 
 
 def _figures(out_root: Path, config_by_group: dict) -> list[tuple[str, Path]]:

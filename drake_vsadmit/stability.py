@@ -10,8 +10,9 @@ What is checked, and how:
   law (paper-notes 1) the closed loop is ṙ = −K sgn r − Φ r + γ on range(J_s), γ = J_s M⁻¹ τ_d (px/s²),
   with τ_d = tau_applied − sat(tau_cmd) the torque disturbance actually injected (sat with the configured
   bounds; the identity when saturation is disabled).  The saturation deficit sat(τ) − τ is not in τ_d: it
-  is what the auxiliary dynamic model (23)-(28) compensates.  We take k̄_i = max_t |γ_i(t)|.  This is a
-  *lower* estimate of the k̄ the proof needs: it ignores every other disturbance of the r dynamics — the
+  is what the auxiliary dynamic model (23)-(28) compensates.  We take k̄_i = max_t |γ_i(t)| over every
+  sample (τ_d exact, J_s M⁻¹ from the nearest evaluated sample, see ``stride`` below).  This is a *lower*
+  estimate of the k̄ the proof needs: it ignores every other disturbance of the r dynamics — the
   controller's inertia-model error (Case 3, eq. 54: M̂ ≠ M), pixel and force noise, the 1 kHz zero-order
   hold and the sensors' one-sample latency, and the part of v outside range(J_s).  ``k_bar`` can be given
   explicitly instead.
@@ -38,6 +39,11 @@ What is checked, and how:
   with the time-minimum over ``window`` of Θ and of λ_min(M̄)·Θ, against the observed max V, max |r_i|
   and max ‖r‖ in ``window``.  (40) holds for any ε ∈ (0, 1); the weakest bound is ε → 0, the default
   ε = 0.5.  With the unit-consistent Θ_c, ½‖r‖² ≤ V gives ‖r‖ ≤ sqrt(2 ζ / (Θ_c (1 − ε))).
+- **An a-posteriori k̄.** Since the injected τ_d misses most of what drives r, the report adds the
+  residual of the closed-loop law, k̄_res,i = max over ``window`` of |ṙ_i + k_i sgn r_i + φ_i r_i| (ṙ by
+  central differences, so it also contains the differentiated sensor noise), its ζ, the unit-consistent
+  bound on ‖r‖ with it, and the check of V̇ + Θ_c V ≤ ζ_res over the window (``check_residual_window``).
+  The injected-disturbance k̄ restricted to the window (after the approach) is reported too.
 - **Range of J_s.** Only r's component in range(J_s) obeys the closed-loop law; the largest out-of-range
   fraction ‖(I − U Uᵀ) r‖ / ‖r‖ in ``window`` is reported.
 
@@ -239,6 +245,13 @@ class StabilityReport:
     #: Time at which each |γ_i| reached k̄_i (NaN if γ_i ≡ 0 or k̄ was given).
     t_k_bar_s: np.ndarray
     zeta: float
+    #: max over the window of |J_s M⁻¹ τ_d| (the injected disturbance after the transient), per feature.
+    k_bar_injected_window: np.ndarray
+    #: max over the window (discontinuity neighbourhoods excluded) of the residual |ṙ + K sgn r + Φ r| of the
+    #: closed-loop law, ṙ by central differences: an a-posteriori k̄ that includes every disturbance of r
+    #: (model error, noise, sampling and latency, r outside range(J_s)); and its ζ.
+    k_bar_residual_window: np.ndarray
+    zeta_residual_window: float
     #: Paper's Θ(t) over the run, and the unit-consistent Θ_c.
     theta_paper_min: float
     theta_paper_max: float
@@ -254,6 +267,8 @@ class StabilityReport:
     #: Eq. (49); the same with Θ_c; observed max |r_i| and max ‖r‖ in the window.
     r_bound_eq49: float
     r_bound_consistent: float
+    #: The unit-consistent bound on ‖r‖ with ζ of the residual k̄.
+    r_bound_consistent_residual: float
     max_abs_r_window: float
     max_norm_r_window: float
     #: max ‖(I − U Uᵀ) r‖ / ‖r‖ in the window (r outside range(J_s), at the evaluated samples).
@@ -265,6 +280,8 @@ class StabilityReport:
     #: "near_discontinuities".
     checks: dict[str, BoundCheck] = field(default_factory=dict)
     checks_consistent: dict[str, BoundCheck] = field(default_factory=dict)
+    #: V̇ + Θ_c V ≤ ζ over the window with k̄ = k_bar_residual_window in V and ζ.
+    check_residual_window: BoundCheck | None = None
 
     def to_dict(self) -> dict:
         """JSON-safe: arrays become lists, non-finite floats (NaN, ±inf) become None."""
@@ -366,34 +383,7 @@ def stability_report(
         out_of_range[a] = np.linalg.norm(r[j] - U @ (U.T @ r[j])) / nr if nr > 0 else 0.0
         G[a] = np.linalg.solve(fd.M, fd.J_s.T).T
 
-    # k̄ from the injected disturbance (J_s M⁻¹ of the nearest evaluated sample).
-    if k_bar is None:
-        sat = config.saturation
-        tau_d = disturbance_torque(
-            np.asarray(ts["tau_cmd"])[:N], np.asarray(ts["tau_applied"])[:N], sat.tau_min_Nm, sat.tau_max_Nm,
-            sat.enabled,
-        )  # fmt: skip
-        nearest = np.clip(np.searchsorted(idx, np.arange(N)), 0, n_eval - 1)
-        before = np.clip(nearest - 1, 0, n_eval - 1)
-        closer = np.abs(idx[before] - np.arange(N)) < np.abs(idx[nearest] - np.arange(N))
-        nearest = np.where(closer, before, nearest)
-        gamma = np.einsum("nij,nj->ni", G[nearest], tau_d)
-        kb = np.max(np.abs(gamma), axis=0)
-        t_kb = np.where(kb > 0, t[np.argmax(np.abs(gamma), axis=0)], math.nan)
-        source = "injected_disturbance"
-    else:
-        kb = np.broadcast_to(np.asarray(k_bar, dtype=float), (m,)).copy()
-        t_kb = np.full(m, math.nan)
-        source = "given"
-    zeta = zeta_of(kb, mu)
-
-    # V, V̇, Θ on the sample grid.
-    V = lyapunov_function(r, k, kb)
-    V_dot = central_difference(t, V)
-    th_eval = theta_paper(phi, mu, lam_max)
-    th = np.interp(t, t[idx], th_eval)
-    th_c = theta_consistent(phi, mu)
-
+    # Sample sets: neighbourhoods of known discontinuities, the window.
     if discontinuities_s is None:
         tr = config.trajectory
         discontinuities_s = sorted({float(tr.hold_end_s), float(tr.force_start_s)})
@@ -408,14 +398,54 @@ def stability_report(
         "window": ~near & in_window,
         "near_discontinuities": near,
     }
+
+    # k̄ from the injected disturbance (J_s M⁻¹ of the nearest evaluated sample).
+    sat = config.saturation
+    tau_d = disturbance_torque(
+        np.asarray(ts["tau_cmd"])[:N], np.asarray(ts["tau_applied"])[:N], sat.tau_min_Nm, sat.tau_max_Nm,
+        sat.enabled,
+    )  # fmt: skip
+    j_all = np.arange(N)
+    nearest = np.clip(np.searchsorted(idx, j_all), 0, n_eval - 1)
+    before = np.clip(nearest - 1, 0, n_eval - 1)
+    nearest = np.where(np.abs(idx[before] - j_all) < np.abs(idx[nearest] - j_all), before, nearest)
+    abs_gamma = np.abs(np.einsum("nij,nj->ni", G[nearest], tau_d))
+    kb_injected = np.max(abs_gamma, axis=0)
+    kb_window = np.max(abs_gamma[in_window], axis=0) if in_window.any() else np.full(m, math.nan)
+    if k_bar is None:
+        kb = kb_injected
+        t_kb = np.where(kb > 0, t[np.argmax(abs_gamma, axis=0)], math.nan)
+        source = "injected_disturbance"
+    else:
+        kb = np.broadcast_to(np.asarray(k_bar, dtype=float), (m,)).copy()
+        t_kb = np.full(m, math.nan)
+        source = "given"
+    zeta = zeta_of(kb, mu)
+
+    # The residual of the closed-loop law, ṙ + K sgn r + Φ r: everything that drives r besides the law.
+    residual = np.abs(central_difference(t, r) + k * np.sign(r) + phi * r)
+    res_w = sets["window"] & np.all(np.isfinite(residual), axis=1)
+    kb_res = np.max(residual[res_w], axis=0) if res_w.any() else np.full(m, math.nan)
+    zeta_res = zeta_of(kb_res, mu)
+
+    # V, V̇, Θ on the sample grid.
+    V = lyapunov_function(r, k, kb)
+    V_dot = central_difference(t, V)
+    th_eval = theta_paper(phi, mu, lam_max)
+    th = np.interp(t, t[idx], th_eval)
+    th_c = theta_consistent(phi, mu)
     checks = {
-        name: check_bound(t, V, V_dot, th, zeta, mask, name, rtol=rtol, n_worst=n_worst)
-        for name, mask in sets.items()
+        name: check_bound(t, V, V_dot, th, zeta, mask, name, rtol=rtol, n_worst=n_worst) for name, mask in sets.items()
     }
     checks_c = {
         name: check_bound(t, V, V_dot, th_c, zeta, mask, name, rtol=rtol, n_worst=n_worst)
         for name, mask in sets.items()
     }
+    V_res = lyapunov_function(r, k, kb_res)
+    check_res = check_bound(
+        t, V_res, central_difference(t, V_res), th_c, zeta_res, sets["window"], "window_residual_k_bar",
+        rtol=rtol, n_worst=n_worst,
+    )  # fmt: skip
 
     # Ultimate bounds (40), (49) over the window.
     ew = in_window[idx]
@@ -433,6 +463,9 @@ def stability_report(
         k_bar_source=source,
         t_k_bar_s=np.asarray(t_kb, dtype=float),
         zeta=zeta,
+        k_bar_injected_window=kb_window,
+        k_bar_residual_window=kb_res,
+        zeta_residual_window=zeta_res,
         theta_paper_min=float(np.min(th_eval)),
         theta_paper_max=float(np.max(th_eval)),
         theta_consistent=th_c,
@@ -444,6 +477,7 @@ def stability_report(
         V_max_window=_max_or_nan(V[in_window]),
         r_bound_eq49=sliding_variable_bound(zeta, lam_theta_min_w, epsilon) if ew.any() else math.nan,
         r_bound_consistent=sliding_variable_bound(zeta, th_c, epsilon),
+        r_bound_consistent_residual=sliding_variable_bound(zeta_res, th_c, epsilon) if res_w.any() else math.nan,
         max_abs_r_window=_max_or_nan(np.abs(r_w)),
         max_norm_r_window=_max_or_nan(np.linalg.norm(r_w, axis=1)),
         max_r_out_of_range_fraction_window=_max_or_nan(out_of_range[ew]),
@@ -451,4 +485,5 @@ def stability_report(
         discontinuity_halfwidth_s=float(discontinuity_halfwidth_s),
         checks=checks,
         checks_consistent=checks_c,
+        check_residual_window=check_res,
     )

@@ -100,7 +100,9 @@ def synthetic(rate, k0_factor=2.0, duration=1.0, dt=1e-4):
 def test_synthetic_closed_form_satisfies_the_adaptive_law():
     t, r, k = synthetic(-PHI)
     k_dot = central_difference(t, k)
-    np.testing.assert_allclose(k_dot[1:-1], (np.abs(r) - MU * k)[1:-1], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        k_dot[1:-1], (np.abs(r) - MU * k)[1:-1], rtol=2e-4, atol=1e-9
+    )  # O((μ dt)²/6) of central differences
 
 
 def test_bound_holds_on_converging_synthetic_run():
@@ -112,9 +114,9 @@ def test_bound_holds_on_converging_synthetic_run():
     assert theta == pytest.approx(2 * PHI)
     # V̇ by finite differences against the analytic rᵀṙ + kᵀk̇
     V_dot_exact = np.sum(r * (-PHI * r), axis=1) + np.sum(k * (np.abs(r) - MU * k), axis=1)
-    np.testing.assert_allclose(V_dot[1:-1], V_dot_exact[1:-1], rtol=1e-5)
+    np.testing.assert_allclose(V_dot[1:-1], V_dot_exact[1:-1], rtol=2e-4)
     expected = np.sum(k * (np.abs(r) - (MU - PHI) * k), axis=1)
-    assert np.all(expected <= 0)
+    assert np.all(expected <= 1e-12 * np.max(V))
     chk = check_bound(t, V, V_dot, theta, zeta=0.0, name="synthetic")
     assert chk.n_samples == len(t) - 2
     assert chk.fraction_holds == 1.0
@@ -162,6 +164,13 @@ def test_report_on_short_run(short_run):
     assert rep.zeta == 0.0
     assert rep.r_bound_eq49 == 0.0 and rep.r_bound_consistent == 0.0
     assert rep.theta_consistent == 20.0
+    np.testing.assert_array_equal(rep.k_bar_injected_window, np.zeros(8))
+    # sampling, latency and the part of r outside range(J_s) still drive r: a positive residual k̄
+    assert rep.k_bar_residual_window.shape == (8,)
+    assert np.all(np.isfinite(rep.k_bar_residual_window)) and np.all(rep.k_bar_residual_window > 0)
+    assert rep.zeta_residual_window > 0 and rep.r_bound_consistent_residual > 0
+    assert rep.check_residual_window is not None and rep.check_residual_window.n_samples > 0
+    assert 0.0 <= rep.check_residual_window.fraction_holds <= 1.0
     for name in (
         "theta_paper_min", "theta_paper_max", "lam_min_mbar_window", "lam_max_mbar_window",
         "lam_min_theta_min_window", "V_max_window", "V_bound_eq40", "max_abs_r_window", "max_norm_r_window",
@@ -189,13 +198,17 @@ def test_report_on_short_run(short_run):
 
 def test_report_options_on_short_run(short_run):
     config, ts = short_run
-    rep = stability_report(ts, config, window=(0.5, 1.0), stride=50, k_bar=1.0, discontinuities_s=[0.6])
+    rep = stability_report(
+        ts, config, window=(0.5, 1.0), stride=50, k_bar=1.0, discontinuities_s=[0.6], discontinuity_halfwidth_s=0.0055
+    )
     assert rep.k_bar_source == "given"
     np.testing.assert_array_equal(rep.k_bar, np.ones(8))
     assert rep.zeta == pytest.approx(0.5 * 200.0 * 8)
     assert rep.r_bound_eq49 > 0 and rep.r_bound_consistent > 0
     near = rep.checks["near_discontinuities"]
     assert near.n_samples == 11  # |t - 0.6| <= 5 ms at 1 kHz
-    assert rep.checks["window"].n_samples + near.n_samples == rep.checks["run"].n_samples - 499
+    n_finite = len(ts["t"]) - 1 - 2  # one sample lost to the r alignment, the two ends have no V̇
+    assert rep.checks["run"].n_samples + near.n_samples == n_finite
+    assert rep.checks["window"].n_samples + near.n_samples == np.count_nonzero(ts["t"][1:-2] >= 0.5)
     with pytest.raises(ValueError, match="controller"):
         stability_report(ts, Config(controller="pvfc"))

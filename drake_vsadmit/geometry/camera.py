@@ -57,7 +57,7 @@ def project_with_derivatives(
     """s, ṡ, s̈ (2N each, px, px/s, px/s²) of points with camera-frame position, velocity, acceleration.
 
     u = f X/Z + c_x, so u̇ = f (Ẋ Z - X Ż)/Z² and ü = f [(Ẍ Z - X Z̈)/Z² - 2 Ż (Ẋ Z - X Ż)/Z³]; the same
-    for v with Y.
+    for v with Y.  ``pdot_CP`` and ``pddot_CP`` may also be one (3,) row shared by all points.
     """
     p = np.asarray(p_CP, dtype=float).reshape(-1, 3)
     pd = np.asarray(pdot_CP, dtype=float).reshape(-1, 3)
@@ -138,9 +138,9 @@ def features_of_translating_camera(
     orientation of q(0) (paper-notes 13), so the camera only translates.
     """
     p = points_in_camera(R_WC, p_WC, p_WP)
-    n = len(p)
-    pdot = np.tile(-(R_WC.T @ v_WC), (n, 1))
-    pddot = np.tile(-(R_WC.T @ a_WC), (n, 1))
+    # All points share one velocity and acceleration: (1, 3) rows broadcast over the N points.
+    pdot = -(R_WC.T @ v_WC)
+    pddot = -(R_WC.T @ a_WC)
     s, sd, sdd = project_with_derivatives(p, pdot, pddot, intrinsics)
     return s, sd, sdd, p[:, 2].copy()
 
@@ -149,6 +149,13 @@ def visibility_violations(
     s: np.ndarray, Z: np.ndarray, intrinsics: PinholeIntrinsics, margin_px: float = 0.0
 ) -> list[str]:
     """Human-readable list of points that are behind the camera or outside the image shrunk by margin_px."""
+    s = np.asarray(s)
+    Z = np.asarray(Z)
+    u, v = s[0::2], s[1::2]
+    inside = (margin_px <= u) & (u <= intrinsics.width_px - margin_px)
+    inside &= (margin_px <= v) & (v <= intrinsics.height_px - margin_px)
+    if np.all(Z > 0.0) and np.all(inside):  # the common case, without building messages
+        return []
     problems = []
     for i, z in enumerate(Z):
         u, v = s[2 * i], s[2 * i + 1]
