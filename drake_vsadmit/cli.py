@@ -198,6 +198,18 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 1 if any(o.error for o in outcomes) else 0
 
 
+def cmd_diagram(args: argparse.Namespace) -> int:
+    from drake_vsadmit.diagrams import GraphvizMissingError, write_diagrams  # noqa: PLC0415
+
+    try:
+        written = write_diagrams(Path(args.out), dot_only=args.dot_only)
+    except GraphvizMissingError as e:
+        print(f"vsadmit diagram: {e}", file=sys.stderr)
+        return 3
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="vsadmit",
@@ -259,6 +271,16 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     paper.add_argument("--no-plot", action="store_true", help="skip the per-run figures (paper figures are drawn)")
     paper.set_defaults(func=cmd_paper)
+    diagram = sub.add_parser(
+        "diagram",
+        help="render the system diagrams (Graphviz) of every controller configuration",
+        description="Write diagrams/system_<controller>.{dot,svg,png} (the top-level Diagram) and "
+        "diagrams/controller_<controller>.{dot,svg,png} (the controller block with its ports) from Drake's "
+        "GetGraphvizString(). Rendering needs Graphviz's `dot` (Debian: apt-get install graphviz).",
+    )
+    diagram.add_argument("--out", default="diagrams", help="output folder (default: diagrams)")
+    diagram.add_argument("--dot-only", action="store_true", help="write only the .dot text (no Graphviz needed)")
+    diagram.set_defaults(func=cmd_diagram)
     return parser
 
 
