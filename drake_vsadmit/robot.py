@@ -248,6 +248,11 @@ class ArmModel:
         self.plant.SetPositions(self.context, q)
         self.plant.SetVelocities(self.context, v)
 
+    def gravity_compensation(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v) v - g(q) [Nm]: the torque that holds the arm's motion unaccelerated (controllers' start-up)."""
+        self.set_state(q, v)
+        return self.plant.CalcBiasTerm(self.context) - self.plant.CalcGravityGeneralizedForces(self.context)
+
     def mass_matrix(self) -> np.ndarray:
         M = self.plant.CalcMassMatrix(self.context)
         if self.inertia_uncertainty != 0.0:

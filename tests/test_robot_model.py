@@ -6,8 +6,8 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.diagram import build_diagram
-from drake_vsadmit.geometry.camera import points_in_camera, project
 from drake_vsadmit.robot import ArmModel
+from tests.helpers import true_features as _true_features
 
 CONFIG = Config()
 P_WA = np.asarray(CONFIG.camera.features_W_m)
@@ -18,13 +18,8 @@ RNG = np.random.default_rng(0)
 STATES = [(Q0 + RNG.uniform(-0.1, 0.1, 6) * k, RNG.uniform(-0.5, 0.5, 6), RNG.uniform(-2.0, 2.0, 6)) for k in (0, 1, 1)]
 
 
-def true_features(q):
-    """s(q), Z(q) by forward kinematics of the camera frame and projection of the world points."""
-    ctx = MODEL.plant.CreateDefaultContext()
-    MODEL.plant.SetPositions(ctx, q)
-    X_WC = MODEL.camera_frame.CalcPoseInWorld(ctx)
-    p_C = points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), P_WA)
-    return project(p_C, MODEL.intrinsics), p_C[:, 2].copy()
+def true_features(q, model=MODEL):
+    return _true_features(model, q, P_WA)
 
 
 def evaluate(q, v, model=MODEL):

@@ -173,13 +173,9 @@ class LTASMC(LeafSystem):
         return [port.Eval(context) for port in self._ports]
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
-        x = self.get_input_port(0).Eval(context)
-        n = self._n
-        self._model.set_state(x[:n], x[n:])
-        plant, ctx = self._model.plant, self._model.context
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(
-            plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        )
+        x = self._ports[0].Eval(context)
+        tau = self._model.gravity_compensation(x[: self._n], x[self._n :])
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._k).SetFromVector(self._k0)
 
     def control(self, context: Context) -> dict[str, np.ndarray]:

@@ -111,9 +111,7 @@ class PVFC(LeafSystem):
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
         x = self._ports[0].Eval(context)
-        self._model.set_state(x[: self._n], x[self._n :])
-        plant, ctx = self._model.plant, self._model.context
-        tau = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
+        tau = self._model.gravity_compensation(x[: self._n], x[self._n :])
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
 
     def control(self, context: Context) -> tuple[np.ndarray, np.ndarray, float]:

@@ -5,10 +5,10 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.geometry.camera import points_in_camera, project
 from drake_vsadmit.robot import ArmModel
 from drake_vsadmit.systems import ASMC, LTASMC
 from drake_vsadmit.systems.ltasmc import computed_torque, feature_acceleration_command
+from tests.helpers import true_features as _true_features
 
 CONFIG = Config()
 P_WA = np.asarray(CONFIG.camera.features_W_m)
@@ -25,13 +25,8 @@ A = np.array([0.5, 1.0, 2.0, 1.5, 0.25, 1.0, 3.0, 0.75])
 K0 = np.array([0.0, 0.1, 0.0, 2.0, 0.5, 0.0, 1.0, 0.3])
 
 
-def true_features(q):
-    """Features (px) and depths (m) of the four world points seen by the model's camera at q."""
-    ctx = MODEL.plant.CreateDefaultContext()
-    MODEL.plant.SetPositions(ctx, q)
-    X_WC = MODEL.camera_frame.CalcPoseInWorld(ctx)
-    p_C = points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), P_WA)
-    return project(p_C, MODEL.intrinsics), p_C[:, 2].copy()
+def true_features(q, model=MODEL):
+    return _true_features(model, q, P_WA)
 
 
 S0, Z0 = true_features(Q0)
@@ -39,8 +34,19 @@ FD0 = MODEL.evaluate(Q0, V0, S0, Z0)
 
 
 def _asmc(law="integral", a=A, k0=K0, use_adm=True):
-    return ASMC(ArmModel.from_config(CONFIG), LAM, PHI, a, k0, H1, H2, n_W=N_W, period_s=T,
-                use_auxiliary_dynamics=use_adm, law=law)
+    return ASMC(
+        ArmModel.from_config(CONFIG),
+        LAM,
+        PHI,
+        a,
+        k0,
+        H1,
+        H2,
+        n_W=N_W,
+        period_s=T,
+        use_auxiliary_dynamics=use_adm,
+        law=law,
+    )
 
 
 def _ltasmc(k0):
@@ -57,8 +63,18 @@ def _inputs(de, dv, s_r_ddot=None, xi=None, F=2.0):
     e_sf = de and e_sf_dot = dv, so that r = dv + lambda de when xi = 0."""
     s_r_ddot = np.zeros(8) if s_r_ddot is None else s_r_ddot
     xi1, xi2, xi1_dot = (np.zeros(8),) * 3 if xi is None else xi
-    return dict(state=np.concatenate((Q0, V0)), s=S0, Z=Z0, s_r=S0 - de, s_r_dot=FD0.s_dot - dv, s_r_ddot=s_r_ddot,
-                xi1=xi1, xi2=xi2, xi1_dot=xi1_dot, F_meas=F)
+    return dict(
+        state=np.concatenate((Q0, V0)),
+        s=S0,
+        Z=Z0,
+        s_r=S0 - de,
+        s_r_dot=FD0.s_dot - dv,
+        s_r_ddot=s_r_ddot,
+        xi1=xi1,
+        xi2=xi2,
+        xi1_dot=xi1_dot,
+        F_meas=F,
+    )
 
 
 def _context(system, **inputs):
@@ -208,8 +224,9 @@ def test_torque_is_ltasmc_torque_for_the_same_gain(law):
     np.testing.assert_allclose(_out(system, context, "tau"), out["tau"], rtol=0, atol=0)
     # The gain enters as -K sgn(r) in the feature-acceleration command (eq. 32-33).
     fd = MODEL.evaluate(Q0, V0, S0, Z0)
-    v_cmd = feature_acceleration_command(inputs["s_r_ddot"], xi[2], xi[1], fd.s_dot - inputs["s_r_dot"] - xi[2],
-                                         out["r"], k_used, LAM, PHI, H1, H2)
+    v_cmd = feature_acceleration_command(
+        inputs["s_r_ddot"], xi[2], xi[1], fd.s_dot - inputs["s_r_dot"] - xi[2], out["r"], k_used, LAM, PHI, H1, H2
+    )
     np.testing.assert_allclose(out["tau"], computed_torque(fd, v_cmd, 4.0, N_W), rtol=1e-8, atol=1e-8)
     # A different gain would give a different torque, so the comparison above is not vacuous.
     other_system = _ltasmc(k_used + 1.0)

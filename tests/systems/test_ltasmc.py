@@ -5,14 +5,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from scipy.integrate import solve_ivp
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.diagram import build_diagram
-from drake_vsadmit.geometry.camera import points_in_camera, project
 from drake_vsadmit.robot import ArmModel
 from drake_vsadmit.simulate import collect_timeseries, make_simulator
 from drake_vsadmit.systems import LTASMC
@@ -22,6 +18,8 @@ from drake_vsadmit.systems.ltasmc import (
     sliding_variable,
     update_gain,
 )
+from tests.helpers import forward_dynamics as _forward_dynamics
+from tests.helpers import true_features as _true_features
 
 CONFIG = Config()
 P_WA = np.asarray(CONFIG.camera.features_W_m)
@@ -35,27 +33,11 @@ V = RNG.uniform(-0.4, 0.4, 6)
 
 
 def true_features(q, model=MODEL):
-    ctx = model.plant.CreateDefaultContext()
-    model.plant.SetPositions(ctx, q)
-    X_WC = model.camera_frame.CalcPoseInWorld(ctx)
-    p_C = points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), P_WA)
-    return project(p_C, model.intrinsics), p_C[:, 2].copy()
+    return _true_features(model, q, P_WA)
 
 
 def forward_dynamics(q, v, tau, F_n=0.0):
-    """q_ddot of the (unperturbed) arm under actuation tau and the plane's push +F_n n at the tool tip."""
-    plant = MODEL.plant
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q)
-    plant.SetVelocities(ctx, v)
-    plant.get_actuation_input_port().FixValue(ctx, tau)
-    force = ExternallyAppliedSpatialForce()
-    frame = MODEL.contact_frame
-    force.body_index = frame.body().index()
-    force.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
-    force.F_Bq_W = SpatialForce(np.zeros(3), F_n * N_W)
-    plant.get_applied_spatial_force_input_port().FixValue(ctx, AbstractValue.Make([force]))
-    return plant.EvalTimeDerivatives(ctx).get_vector().CopyToVector()[6:]
+    return _forward_dynamics(MODEL, q, v, tau, F_n, N_W)
 
 
 # -- pure functions -----------------------------------------------------------------------------------------

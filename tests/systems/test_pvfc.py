@@ -2,15 +2,13 @@
 
 import numpy as np
 import pytest
-from pydrake.common.value import AbstractValue
-from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.geometry.camera import points_in_camera, project
 from drake_vsadmit.robot import ArmModel
 from drake_vsadmit.systems import PVFC
 from drake_vsadmit.systems.pvfc import pvfc_torque
+from tests.helpers import forward_dynamics as _forward_dynamics
+from tests.helpers import true_features as _true_features
 
 CONFIG = Config()
 P_WA = np.asarray(CONFIG.camera.features_W_m)
@@ -24,28 +22,12 @@ V = RNG.uniform(-0.4, 0.4, 6)
 GAINS = dict(K_dv=CONFIG.pvfc.K_dv, K_pv=CONFIG.pvfc.K_pv, K_pf=0.5, K_if=2.0)
 
 
-def true_features(q):
-    ctx = MODEL.plant.CreateDefaultContext()
-    MODEL.plant.SetPositions(ctx, q)
-    X_WC = MODEL.camera_frame.CalcPoseInWorld(ctx)
-    p_C = points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), P_WA)
-    return project(p_C, MODEL.intrinsics), p_C[:, 2].copy()
+def true_features(q, model=MODEL):
+    return _true_features(model, q, P_WA)
 
 
 def forward_dynamics(q, v, tau, F_n=0.0):
-    """q_ddot of the arm (the model plant) under actuation tau and a push +F_n n on the tool at its tip."""
-    plant = MODEL.plant
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q)
-    plant.SetVelocities(ctx, v)
-    plant.get_actuation_input_port().FixValue(ctx, tau)
-    force = ExternallyAppliedSpatialForce()
-    frame = MODEL.contact_frame
-    force.body_index = frame.body().index()
-    force.p_BoBq_B = frame.GetFixedPoseInBodyFrame().translation()
-    force.F_Bq_W = SpatialForce(np.zeros(3), F_n * N_W)
-    plant.get_applied_spatial_force_input_port().FixValue(ctx, AbstractValue.Make([force]))
-    return plant.EvalTimeDerivatives(ctx).get_vector().CopyToVector()[6:]
+    return _forward_dynamics(MODEL, q, v, tau, F_n, N_W)
 
 
 S, Z = true_features(Q)
@@ -122,9 +104,18 @@ def _fix(system, context, **values):
 
 def _context(system, s_d=None, s_d_dot=None, s_d_ddot=None, F_d=10.0, F_meas=10.0):
     context = system.CreateDefaultContext()
-    _fix(system, context, state=np.concatenate((Q, V)), s=S, Z=Z, s_d=S if s_d is None else s_d,
-         s_d_dot=FD.s_dot if s_d_dot is None else s_d_dot, s_d_ddot=np.zeros(8) if s_d_ddot is None else s_d_ddot,
-         F_d=F_d, F_meas=F_meas)
+    _fix(
+        system,
+        context,
+        state=np.concatenate((Q, V)),
+        s=S,
+        Z=Z,
+        s_d=S if s_d is None else s_d,
+        s_d_dot=FD.s_dot if s_d_dot is None else s_d_dot,
+        s_d_ddot=np.zeros(8) if s_d_ddot is None else s_d_ddot,
+        F_d=F_d,
+        F_meas=F_meas,
+    )
     system.ExecuteInitializationEvents(context)
     return context
 
@@ -169,8 +160,9 @@ def test_feature_velocity_error_is_damped():
     tau = system.control(context)[0]
     qdd = forward_dynamics(Q, V, tau, 10.0)
     P = FD.J_s @ np.linalg.pinv(FD.J_s)
-    np.testing.assert_allclose(P @ (FD.J_s @ qdd + FD.Jdot_s_v), -GAINS["K_dv"] * P @ w, rtol=1e-7,
-                               atol=1e-7 * np.max(np.abs(w)))
+    np.testing.assert_allclose(
+        P @ (FD.J_s @ qdd + FD.Jdot_s_v), -GAINS["K_dv"] * P @ w, rtol=1e-7, atol=1e-7 * np.max(np.abs(w))
+    )
 
 
 @pytest.mark.parametrize("F_meas, F_d", [(4.0, 10.0), (13.0, 10.0)])
@@ -219,8 +211,9 @@ def test_system_torque_compensates_the_measured_contact_force():
     system = _pvfc(K_pf=0.0, K_if=0.0)
     tau_a = system.control(_context(system, F_d=0.0, F_meas=0.0))[0]
     tau_b = system.control(_context(system, F_d=9.0, F_meas=9.0))[0]
-    np.testing.assert_allclose(forward_dynamics(Q, V, tau_b, 9.0), forward_dynamics(Q, V, tau_a, 0.0),
-                               rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        forward_dynamics(Q, V, tau_b, 9.0), forward_dynamics(Q, V, tau_a, 0.0), rtol=1e-9, atol=1e-9
+    )
     np.testing.assert_allclose(tau_b - tau_a, -FD.J_tip.T @ (9.0 * N_W), rtol=1e-10, atol=1e-10)
 
 
