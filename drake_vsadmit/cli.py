@@ -144,6 +144,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = resolve_config(args.case, args.controller, args.duration, args.seed, args.rho, args.set)
     out = Path(args.out) if args.out else Path("results") / f"{config.case}_{config.controller}"
     metrics = run_case(config, out, plot=not args.no_plot)
+    if args.replay:
+        from drake_vsadmit.replay import write_replay  # noqa: PLC0415
+
+        print(f"wrote {write_replay(out, out / 'replay.html')}")
     print(metrics_table({out.name: metrics}))
     print(f"wrote {out}/metrics.json, timeseries.npz, config.yaml" + ("" if args.no_plot else " and figures"))
     return 0
@@ -198,6 +202,19 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 1 if any(o.error for o in outcomes) else 0
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    from drake_vsadmit.replay import write_replay  # noqa: PLC0415
+
+    html = Path(args.html) if args.html else Path(args.dir) / "replay.html"
+    try:
+        path = write_replay(Path(args.dir), html, fps=args.fps)
+    except (FileNotFoundError, KeyError) as e:
+        print(f"vsadmit replay: {args.dir} is not a run folder of `vsadmit run` ({e})", file=sys.stderr)
+        return 2
+    print(f"wrote {path} (open it in a browser; it needs no server and no network)")
+    return 0
+
+
 def cmd_diagram(args: argparse.Namespace) -> int:
     from drake_vsadmit.diagrams import GraphvizMissingError, write_diagrams  # noqa: PLC0415
 
@@ -241,7 +258,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="override any configuration field, e.g. --set ltasmc.mu=[100,100,100,100,100,100,100,100]",
     )
     run.add_argument("--no-plot", action="store_true", help="skip the figures")
+    run.add_argument("--replay", action="store_true", help="also write DIR/replay.html, a 3-D replay (Meshcat)")
     run.set_defaults(func=cmd_run)
+    replay = sub.add_parser(
+        "replay",
+        help="write a self-contained 3-D replay (HTML) of a saved run",
+        description="Replay the run saved in DIR (config.yaml, timeseries.npz from `vsadmit run`) in Meshcat and "
+        "write a self-contained HTML page: arm, surface, the four features, the camera frustum, the tool path "
+        "and the desired path. It opens offline in a browser.",
+    )
+    replay.add_argument("dir", help="a run folder written by `vsadmit run` or `vsadmit paper`")
+    replay.add_argument("--html", default=None, help="output file (default: DIR/replay.html)")
+    replay.add_argument("--fps", type=float, default=30.0, help="frames per second of the recording (default 30)")
+    replay.set_defaults(func=cmd_replay)
     compare = sub.add_parser(
         "compare",
         help="run every controller of one case and compare with the paper",

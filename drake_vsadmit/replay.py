@@ -30,10 +30,19 @@ controller-model CDN (fetched only when a VR controller connects), is blanked ou
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, Sphere
+from pydrake.geometry import (
+    Meshcat,
+    MeshcatParams,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Rgba,
+    Role,
+    Sphere,
+)
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
@@ -111,6 +120,60 @@ def _default_camera(meshcat: Meshcat, config, p_tool: np.ndarray) -> None:
     meshcat.SetCameraPose(target + np.array([0.45, -0.6, 0.4]), target)
 
 
+def _record(config, ts: dict[str, np.ndarray], meshcat: Meshcat, fps: float) -> str:
+    """Draw the scene into ``meshcat``, record the run and return the page (network URLs blanked)."""
+    builder = DiagramBuilder()
+    robot = add_robot_and_surface(builder, config)
+    MeshcatVisualizer.AddToBuilder(
+        builder,
+        robot.scene_graph,
+        meshcat,
+        MeshcatVisualizerParams(role=Role.kIllustration, prefix="visualizer", delete_on_initialization_event=False),
+    )
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = robot.plant
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+
+    # Static objects.
+    for i, p in enumerate(config.camera.features_W_m):
+        path = f"{PREFIX}/features/A{i + 1}"
+        meshcat.SetObject(path, Sphere(0.008), Rgba(0.95, 0.8, 0.1, 1.0))
+        meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))
+    meshcat.SetLine(f"{PREFIX}/desired_path", _decimate(ts["p_d"]), 3.0, Rgba(0.1, 0.75, 0.2, 1.0))
+    meshcat.SetLine(f"{PREFIX}/tool_path", _decimate(ts["p_tool"]), 2.0, Rgba(0.85, 0.1, 0.1, 1.0))
+    Z = ts.get("Z")
+    depth = float(np.nanmedian(Z)) if Z is not None and np.any(np.isfinite(Z)) else 0.3
+    cam = config.camera
+    start, end = frustum_segments(cam.focal_length_px, cam.principal_point_px, cam.image_size_px, depth)
+    meshcat.SetLineSegments(f"{PREFIX}/frustum/pyramid", start, end, 2.0, Rgba(0.2, 0.2, 0.9, 1.0))
+    meshcat.SetObject(f"{PREFIX}/tool_marker", Sphere(0.006), Rgba(0.85, 0.1, 0.1, 1.0))
+    _default_camera(meshcat, config, ts["p_tool"])
+
+    idx, times = frame_indices(ts["t"], fps)
+    q, X_WC, p_tool = ts["q"], ts["X_WC"], ts["p_tool"]
+
+    def pose(i: int, t: float, time_in_recording: float | None) -> None:
+        context.SetTime(t)
+        plant.SetPositions(plant_context, robot.arm, q[i])
+        diagram.ForcedPublish(context)
+        kwargs = {} if time_in_recording is None else {"time_in_recording": time_in_recording}
+        meshcat.SetTransform(f"{PREFIX}/frustum", RigidTransform(X_WC[i]), **kwargs)
+        meshcat.SetTransform(f"{PREFIX}/tool_marker", RigidTransform(p_tool[i]), **kwargs)
+
+    # The initial pose, for the scene as loaded (before the animation plays).
+    pose(int(idx[0]), float(times[0]), None)
+    meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
+    # The visualizer records at the context time, so the context time is the time in the recording (which
+    # starts at 0 even if the log does not).
+    rec_times = recording_times(len(times), fps)
+    for i, t in zip(idx, rec_times, strict=True):
+        pose(int(i), float(t), float(t))
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    return _strip_network_urls(meshcat.StaticHtml())
+
+
 def write_replay(run_dir: Path, html_path: Path, fps: float = 30.0, meshcat: Meshcat | None = None) -> Path:
     """Write a self-contained HTML page replaying the run saved in ``run_dir`` to ``html_path``; return it.
 
@@ -133,61 +196,16 @@ def write_replay(run_dir: Path, html_path: Path, fps: float = 30.0, meshcat: Mes
 
     own_meshcat = meshcat is None
     if own_meshcat:
-        meshcat = Meshcat()
+        # Loopback only (Drake's default host "*" listens on every interface).
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
     try:
-        builder = DiagramBuilder()
-        robot = add_robot_and_surface(builder, config)
-        MeshcatVisualizer.AddToBuilder(
-            builder,
-            robot.scene_graph,
-            meshcat,
-            MeshcatVisualizerParams(role=Role.kIllustration, prefix="visualizer", delete_on_initialization_event=False),
-        )
-        diagram = builder.Build()
-        context = diagram.CreateDefaultContext()
-        plant = robot.plant
-        plant_context = plant.GetMyMutableContextFromRoot(context)
-
-        # Static objects.
-        for i, p in enumerate(config.camera.features_W_m):
-            path = f"{PREFIX}/features/A{i + 1}"
-            meshcat.SetObject(path, Sphere(0.008), Rgba(0.95, 0.8, 0.1, 1.0))
-            meshcat.SetTransform(path, RigidTransform(np.asarray(p, dtype=float)))
-        meshcat.SetLine(f"{PREFIX}/desired_path", _decimate(ts["p_d"]), 3.0, Rgba(0.1, 0.75, 0.2, 1.0))
-        meshcat.SetLine(f"{PREFIX}/tool_path", _decimate(ts["p_tool"]), 2.0, Rgba(0.85, 0.1, 0.1, 1.0))
-        Z = ts.get("Z")
-        depth = float(np.nanmedian(Z)) if Z is not None and np.any(np.isfinite(Z)) else 0.3
-        cam = config.camera
-        start, end = frustum_segments(cam.focal_length_px, cam.principal_point_px, cam.image_size_px, depth)
-        meshcat.SetLineSegments(f"{PREFIX}/frustum/pyramid", start, end, 2.0, Rgba(0.2, 0.2, 0.9, 1.0))
-        meshcat.SetObject(f"{PREFIX}/tool_marker", Sphere(0.006), Rgba(0.85, 0.1, 0.1, 1.0))
-        _default_camera(meshcat, config, ts["p_tool"])
-
-        idx, times = frame_indices(ts["t"], fps)
-        q, X_WC, p_tool = ts["q"], ts["X_WC"], ts["p_tool"]
-
-        def pose(i: int, t: float, time_in_recording: float | None) -> None:
-            context.SetTime(t)
-            plant.SetPositions(plant_context, robot.arm, q[i])
-            diagram.ForcedPublish(context)
-            kwargs = {} if time_in_recording is None else {"time_in_recording": time_in_recording}
-            meshcat.SetTransform(f"{PREFIX}/frustum", RigidTransform(X_WC[i]), **kwargs)
-            meshcat.SetTransform(f"{PREFIX}/tool_marker", RigidTransform(p_tool[i]), **kwargs)
-
-        # The initial pose, for the scene as loaded (before the animation plays).
-        pose(int(idx[0]), float(times[0]), None)
-        meshcat.StartRecording(frames_per_second=fps, set_visualizations_while_recording=False)
-        # The visualizer records at the context time, so the context time is the time in the recording (which
-        # starts at 0 even if the log does not).
-        rec_times = recording_times(len(times), fps)
-        for i, t in zip(idx, rec_times, strict=True):
-            pose(int(i), float(t), float(t))
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
-        html = _strip_network_urls(meshcat.StaticHtml())
+        html = _record(config, ts, meshcat, fps)
     finally:
         if own_meshcat:
+            # The diagram built in _record and the Meshcat reference each other through pybind11 keep-alives;
+            # collect them now so that the server thread and its port are released.
             del meshcat
+            gc.collect()
     html_path.parent.mkdir(parents=True, exist_ok=True)
     html_path.write_text(html, encoding="utf-8")
     return html_path
