@@ -35,16 +35,28 @@ def feature_acceleration_command(
     return s_r_ddot - h1 * xi1_dot - h2 * xi2 - lam * e_c_dot - k * np.sign(r) - phi * r
 
 
+def feature_space_pinv_solve(J_s: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """J_s⁺ b for the feature Jacobian J_s (m x n).
+
+    J_s = L_s J_C has rank at most 6 (L_s is m x 6), so for n <= 6 joints it has full column rank away
+    from singularities and J_s⁺ b is the least-squares solution of the normal equations (a small solve, not
+    an SVD).  For a redundant arm (n > 6) J_sᵀJ_s is singular and J_s⁺ b is the minimum-norm least-squares
+    solution (no null-space damping: self-motion is left to the arm's own dynamics).
+    """
+    if J_s.shape[1] <= 6:
+        return np.linalg.solve(J_s.T @ J_s, J_s.T @ b)
+    return np.linalg.lstsq(J_s, b, rcond=1e-10)[0]
+
+
 def computed_torque(fd: FeatureDynamics, v_cmd: np.ndarray, F_n: float, n_W: np.ndarray) -> np.ndarray:
     """τ = M J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e  (paper-notes 1: (32)-(35) with τ = J_sᵀ τ̄).
 
-    J_s⁺ b is the least-squares solution (J_s has full column rank away from singularities), computed
-    by a Cholesky-friendly solve of the normal equations, not an SVD.  The contact term uses the measured
+    J_s⁺ b by :func:`feature_space_pinv_solve` (a solve of the normal equations for n <= 6 joints, the
+    minimum-norm solution for redundant arms).  The contact term uses the measured
     normal force: the plane pushes the tool with +F_n n, eq. (1)'s F_e = -F_n n.
     """
     b = v_cmd - fd.Jdot_s_v
-    JtJ = fd.J_s.T @ fd.J_s
-    qdd = np.linalg.solve(JtJ, fd.J_s.T @ b)
+    qdd = feature_space_pinv_solve(fd.J_s, b)
     return fd.M @ qdd + fd.Cv - fd.tau_g - fd.J_tip.T @ (F_n * n_W)
 
 

@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from drake_vsadmit.robot import ArmModel
+from drake_vsadmit.systems.ltasmc import feature_space_pinv_solve
 
 
 def pvfc_torque(
@@ -29,8 +30,7 @@ def pvfc_torque(
     along the plane normal n, as the paper writes it (units of m/s² per the gains).  Here M is the
     controller's M̂ throughout (the paper's M and M̂ in τ₀, τ₁ coincide for the model the controller has).
     """
-    JtJ = J_s.T @ J_s
-    qdd_vision = np.linalg.solve(JtJ, J_s.T @ (a_vision - Jdot_s_v))
+    qdd_vision = feature_space_pinv_solve(J_s, a_vision - Jdot_s_v)
     wrench_acc = np.concatenate((a_force * n_W, np.zeros(3)))
     qdd_force = np.linalg.lstsq(J_tool, wrench_acc, rcond=None)[0]
     return M @ (qdd_vision - qdd_force) + Cv - tau_g - J_tip.T @ (F_n * n_W)
