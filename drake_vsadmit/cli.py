@@ -180,21 +180,34 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_paper(args: argparse.Namespace) -> int:
     import time  # noqa: PLC0415
 
-    from drake_vsadmit.experiments import paper_runs, run_all  # noqa: PLC0415
+    from drake_vsadmit.experiments import load_outcomes, paper_runs, run_all, save_outcomes  # noqa: PLC0415
     from drake_vsadmit.report import write_results  # noqa: PLC0415
 
     start = time.perf_counter()
     out = Path(args.out)
+    runs_file = out / "runs.json"
+    command = ("vsadmit paper " + " ".join(sys.argv[2:])) if sys.argv[1:2] == ["paper"] else "vsadmit paper"
+    if args.report_only:
+        if not runs_file.is_file():
+            raise ConfigError(f"--report-only needs {runs_file} from an earlier `vsadmit paper --out {out}`")
+        outcomes = load_outcomes(runs_file)
+        seeds = 1 + max(o.spec.seed for o in outcomes)
+        wall = float(json.loads((out / "wall_time.json").read_text())["wall_time_s"])
+        report = write_results(outcomes, out, Path(args.report), command.strip(), wall, seeds)
+        print(f"rewrote {report} from {runs_file}")
+        return 0
     specs = paper_runs(seeds=args.seeds, duration_s=args.duration)
     print(f"vsadmit paper: {len(specs)} runs on {args.workers or 'all'} worker processes", flush=True)
     outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot, progress=lambda m: print(m, flush=True))
-    rows = {o.spec.name: o.metrics for o in outcomes if o.spec.seed == 0 and not o.error}
     out.mkdir(parents=True, exist_ok=True)
+    save_outcomes(outcomes, runs_file)
+    rows = {o.spec.name: o.metrics for o in outcomes if o.spec.seed == 0 and not o.error}
     (out / "metrics.md").write_text(
         "# Metrics of the seed-0 runs of `vsadmit paper`\n\nDefinitions in docs/modelling.md.\n\n" + metrics_table(rows)
     )
-    command = ("vsadmit paper " + " ".join(sys.argv[2:])) if sys.argv[1:2] == ["paper"] else "vsadmit paper"
-    report = write_results(outcomes, out, Path(args.report), command.strip(), time.perf_counter() - start, args.seeds)
+    wall = time.perf_counter() - start
+    (out / "wall_time.json").write_text(json.dumps({"wall_time_s": wall}) + "\n")
+    report = write_results(outcomes, out, Path(args.report), command.strip(), wall, args.seeds)
     print(
         f"wrote {report}, {out}/metrics.md, figures in {out}/figures and one folder per run "
         f"({time.perf_counter() - start:.0f} s)"
@@ -299,6 +312,11 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--duration", type=float, default=None, help="simulated time per run [s] (default 20)")
     paper.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     paper.add_argument("--no-plot", action="store_true", help="skip the per-run figures (paper figures are drawn)")
+    paper.add_argument(
+        "--report-only",
+        action="store_true",
+        help="rewrite the report and figures from OUT/runs.json of an earlier run, without simulating",
+    )
     paper.set_defaults(func=cmd_paper)
     diagram = sub.add_parser(
         "diagram",

@@ -161,6 +161,8 @@ class Summary:
     values: list[float] = field(default_factory=list)
 
     def text(self, fmt: str = "{:.3g}") -> str:
+        if self.n == 0 and self.values:
+            return "not reached"  # the runs exist but none reached the criterion (e.g. never converged)
         if self.n == 0 or not math.isfinite(self.mean):
             return "n/a"
         if self.n == 1:
@@ -187,3 +189,31 @@ def group_metrics(outcomes: list[RunOutcome]) -> dict[tuple[str, str], list[dict
         if o.error is None:
             groups.setdefault((o.spec.group, o.spec.controller), []).append(o.metrics)
     return groups
+
+
+def save_outcomes(outcomes: list[RunOutcome], path: Path) -> None:
+    """All outcomes (spec, metrics, stability, error) as JSON, so a report can be rebuilt without rerunning."""
+    rows = [
+        {
+            "spec": {**{k: getattr(o.spec, k) for k in ("group", "case", "controller", "seed", "duration_s",
+                                                          "save_timeseries")}, "changes": list(o.spec.changes)},
+            "metrics": _json_safe(o.metrics),
+            "stability": o.stability,
+            "out_dir": None if o.out_dir is None else str(o.out_dir),
+            "error": o.error,
+        }
+        for o in outcomes
+    ]  # fmt: skip
+    Path(path).write_text(json.dumps(rows, indent=1) + "\n")
+
+
+def load_outcomes(path: Path) -> list[RunOutcome]:
+    """The inverse of :func:`save_outcomes` (missing metrics, saved as null, come back as NaN)."""
+    outcomes = []
+    for row in json.loads(Path(path).read_text()):
+        spec_d = dict(row["spec"])
+        spec_d["changes"] = tuple(tuple(c) for c in spec_d["changes"])
+        metrics = {k: (math.nan if v is None else v) for k, v in row["metrics"].items()}
+        out_dir = None if row["out_dir"] is None else Path(row["out_dir"])
+        outcomes.append(RunOutcome(RunSpec(**spec_d), metrics, out_dir, row["stability"], row["error"]))
+    return outcomes
