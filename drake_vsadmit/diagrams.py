@@ -40,10 +40,13 @@ def diagram_dot_texts(config: Config | None = None) -> dict[str, str]:
 
 
 def normalize_dot(text: str) -> str:
-    """The DOT text with Drake's run-dependent system ids replaced, for comparing two builds."""
+    """The DOT text with Drake's run-dependent node ids replaced by the systems' names and its lines sorted
+    (Drake emits edges in an order that depends on memory addresses), for comparing two builds."""
+    names = dict(re.findall(r"^(s\d+) \[shape=none.*?\nname=([^<\n]+)", text, flags=re.S | re.M))
+    text = re.sub(r"\bs\d+\b", lambda m: f"[{names.get(m.group(0), 'node')}]", text)
     text = re.sub(r"cluster\d+", "clusterN", text)
     text = re.sub(r"(?<![A-Za-z0-9])_\d+", "_N", text)
-    return re.sub(r"\bs\d+\b", "sN", text)
+    return "\n".join(sorted(text.splitlines()))
 
 
 def render(dot_text: str, out_stem: Path, formats: tuple[str, ...] = ("svg", "png")) -> list[Path]:

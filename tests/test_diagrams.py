@@ -34,11 +34,14 @@ def test_committed_dot_text_is_current(texts):
         assert normalize_dot(committed) == normalize_dot(text), f"{stem}.dot is stale: run `vsadmit diagram`"
 
 
-def test_normalize_dot_only_hides_ids():
-    a = "digraph _66 {\nsubgraph cluster66diagram {\ns2 -> s7:u1\n}"
-    b = "digraph _3 {\nsubgraph cluster3diagram {\ns12 -> s17:u1\n}"
-    assert normalize_dot(a) == normalize_dot(b)
-    assert normalize_dot(a) != normalize_dot(a.replace("u1", "u2"))
+def test_normalize_dot_hides_ids_but_keeps_who_connects_to_whom():
+    def dot(a: int, b: int, edge: str) -> str:
+        nodes = f"s{a} [shape=none, label=<\n<B>X</B><BR/>\nname=alpha\n>];\ns{b} [shape=none, label=<\nname=beta\n>];"
+        return f"digraph _{a} {{\nsubgraph cluster{a}diagram {{\n{nodes}\n{edge}\n}}"
+
+    assert normalize_dot(dot(2, 7, "s2:y0 -> s7:u1")) == normalize_dot(dot(12, 17, "s12:y0 -> s17:u1"))
+    assert normalize_dot(dot(2, 7, "s2:y0 -> s7:u1")) != normalize_dot(dot(2, 7, "s7:y0 -> s2:u1"))
+    assert normalize_dot(dot(2, 7, "s2:y0 -> s7:u1")) != normalize_dot(dot(2, 7, "s2:y0 -> s7:u2"))
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
