@@ -132,8 +132,13 @@ def metrics_table(rows: dict[str, dict[str, object]]) -> str:
         for name in names:
             v = rows[name].get(key)
             cells.append("n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v))
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append(f"| {md_cell(label)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def md_cell(text: str) -> str:
+    """Text for a Markdown table cell: a literal '|' (as in |F - F_d|) must not split the cell."""
+    return str(text).replace("|", "\\|")
 
 
 #: Controllers compared in each case by ``vsadmit compare``.
@@ -332,6 +337,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")  # the command line only writes files; notebooks keep their own backend
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from drake_vsadmit.cli import md_cell
 from drake_vsadmit.experiments import RunOutcome, Summary, group_metrics, summarize
 
 #: The paper's reported values, by (case, controller) -> metric -> value (Section 5.4).
@@ -64,7 +65,7 @@ def comparison_table(groups: dict, group: str, controllers: tuple[str, ...], cas
                 ratio = f", ×{s.mean / paper:.2g}" if s.n and math.isfinite(s.mean) else ""
                 cell += f" (paper {paper:g}{ratio})"
             cells.append(cell)
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append(f"| {md_cell(label)} | " + " | ".join(md_cell(c) for c in cells) + " |")
     n = [len(groups.get((group, c), [])) for c in controllers]
     lines.append("| runs (seeds) | " + " | ".join(str(k) for k in n) + " |")
     return "\n".join(lines) + "\n"
@@ -255,7 +256,7 @@ def verdicts(outcomes: list[RunOutcome]) -> list[Verdict]:
 def verdict_table(vs: list[Verdict]) -> str:
     lines = ["| claim | where | verdict | our numbers (mean [95 % CI]) |", "|---|---|---|---|"]
     for v in vs:
-        lines.append(f"| {v.claim} | {v.where} | **{v.verdict}** | {v.evidence} |")
+        lines.append(f"| {md_cell(v.claim)} | {v.where} | **{md_cell(v.verdict)}** | {md_cell(v.evidence)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -272,7 +273,7 @@ def stability_section(outcomes: list[RunOutcome]) -> str:
     lines = [header, "|---|" + "---|" * len(runs)]
 
     def row(label: str, get) -> None:
-        lines.append(f"| {label} | " + " | ".join(get(o.stability) for o in runs) + " |")
+        lines.append(f"| {md_cell(label)} | " + " | ".join(get(o.stability) for o in runs) + " |")
 
     def check(d: dict, which: str, key: str, field: str, fmt: str = "{:.3g}") -> str:
         return _num((d.get(which) or {}).get(key, {}).get(field), fmt)
@@ -435,7 +436,7 @@ def _readings_table(g: dict) -> str:
     )
     lines = ["| run | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
     for label, group, c in rows:
-        lines.append(f"| {label} | " + " | ".join(_s(g, group, c, k).text() for k in keys) + " |")
+        lines.append(f"| {md_cell(label)} | " + " | ".join(_s(g, group, c, k).text() for k in keys) + " |")
     return "\n".join(lines) + "\n"  # fmt: skip
 
 
