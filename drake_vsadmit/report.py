@@ -372,8 +372,15 @@ def write_results(
 
     g = group_metrics(outcomes)
     configs = {o.spec.group: o.spec.config() for o in outcomes if o.spec.seed == 0}
+    import shutil  # noqa: PLC0415
+
     figs = _figures(out_root, configs)
     rel = Path(os.path.relpath(out_root, report_path.parent))
+    # The paper's figures go beside the report too, so that the report is readable where it is committed.
+    fig_dir = report_path.parent / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    for _, p in figs:
+        shutil.copyfile(p, fig_dir / p.name)
     failed = [o for o in outcomes if o.error]
     vs = verdicts(outcomes)
     parts = [
@@ -411,7 +418,7 @@ def write_results(
         "defines them with M̄ restricted to range(J_s) (paper-notes 1). See `drake_vsadmit/stability.py`.\n",
         stability_section(outcomes),
         "## Figures\n",
-        "\n".join(f"- [{cap}]({rel / p.relative_to(out_root)})" for cap, p in figs) + "\n",
+        "\n".join(f"### {cap}\n\n![{cap}](figures/{p.name})\n" for cap, p in figs) + "\n",
         f"\nPer-run figures, metrics.json, timeseries.npz and config.yaml are under `{rel}/<group>/<controller>/`.\n",
     ]
     report_path.parent.mkdir(parents=True, exist_ok=True)
