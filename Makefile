@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# Seeds per controller for Case 3 and Case 1 with noise (`make run SEEDS=20` for the 20-seed statistics).
+SEEDS ?= 6
 
 .PHONY: run test lint bench clean
 
@@ -13,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/vsadmit paper --out results --report docs/results.md
+	$(BIN)/vsadmit paper --seeds $(SEEDS) --out results --report docs/results.md
 
 test: $(STAMP)
 	$(BIN)/ruff check .

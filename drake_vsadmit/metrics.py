@@ -84,6 +84,8 @@ def compute_metrics(
     hi = np.asarray(sat.tau_max_Nm) if sat.enabled else np.full(nj, np.inf)
     return {
         "convergence_time_s": settling_time(t, e_pos, POSITION_TOLERANCE_M, approach),
+        # The paper does not define its criterion; a looser one shows how much the tolerance matters.
+        "convergence_time_10mm_s": settling_time(t, e_pos, 10 * POSITION_TOLERANCE_M, approach),
         "image_convergence_time_s": settling_time(t, e_img, IMAGE_TOLERANCE_PX, approach),
         **{
             f"convergence_time_{axis}_s": settling_time(t, np.abs(d[:, j]), POSITION_TOLERANCE_M, approach)

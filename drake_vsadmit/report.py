@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from drake_vsadmit.cli import md_cell
 from drake_vsadmit.experiments import RunOutcome, Summary, group_metrics, summarize
 
@@ -29,6 +31,7 @@ PAPER_VALUES: dict[tuple[str, str], dict[str, float]] = {
 #: Metrics shown in the comparison tables: key, label, format.
 TABLE_METRICS = (
     ("convergence_time_s", "approach convergence, 1 mm [s]", "{:.3f}"),
+    ("convergence_time_10mm_s", "approach convergence, 10 mm [s]", "{:.3f}"),
     ("image_convergence_time_s", "image convergence, 1 px [s]", "{:.3f}"),
     ("force_convergence_time_s", "force convergence after 3 s, 5 % [s]", "{:.3f}"),
     ("max_force_error_N", "max |F − F_d|, 5–20 s [N]", "{:.3g}"),
@@ -120,14 +123,21 @@ def verdicts(outcomes: list[RunOutcome]) -> list[Verdict]:
     conv = {c: _s(g, "case1", c, "convergence_time_s") for c in (L, A, P)}
     ok = conv[L].mean <= 0.6 and conv[A].mean <= 0.6 and conv[P].mean <= 0.8
     order = _less(conv[L], conv[P]) == "yes" and _less(conv[A], conv[P]) == "yes"
-    add(
-        "Position errors of LTASMC and ASMC converge within 0.6 s, PVFC within 0.8 s (slower)",
-        "Case 1",
-        "holds"
-        if ok and order
-        else ("holds only in the ordering (PVFC slowest), not in the times" if order else "does not hold"),
-        "; ".join(f"{CONTROLLER_NAMES[c]} {_fmt(conv[c])} s" for c in (L, A, P)) + " (1 mm criterion)",
-    )
+    c10 = {c: _s(g, "case1", c, "convergence_time_10mm_s") for c in (L, A, P)}
+    near10 = all(c10[c].n and c10[c].mean <= 1.1 * t for c, t in ((L, 0.6), (A, 0.6), (P, 0.8)))
+    if ok and order:
+        v = "holds"
+    elif order:
+        v = (
+            "holds in the ordering; the times hold only under a 1 cm criterion (within 10 %)"
+            if near10
+            else "holds only in the ordering (PVFC slowest), not in the times"
+        )
+    else:
+        v = "does not hold"
+    add("Position errors of LTASMC and ASMC converge within 0.6 s, PVFC within 0.8 s (slower)", "Case 1", v,
+        "; ".join(f"{CONTROLLER_NAMES[c]} {_fmt(conv[c])} s" for c in (L, A, P)) + " (1 mm criterion); "
+        + "; ".join(f"{CONTROLLER_NAMES[c]} {_fmt(c10[c])} s" for c in (L, A, P)) + " (1 cm)")  # fmt: skip
     fc = {c: _s(g, "case1", c, "force_convergence_time_s") for c in (L, A, P)}
     ok = fc[L].mean <= 0.5 * 1.2 and fc[P].mean <= 0.5 * 1.2 and fc[A].mean >= fc[L].mean
     add(
@@ -364,6 +374,104 @@ def _figures(out_root: Path, config_by_group: dict) -> list[tuple[str, Path]]:
     return figs  # fmt: skip
 
 
+def two_pole_settling_time(e0: float, a: float, b: float, tol: float) -> float:
+    """Time after which e(t) = e0 (b e^{-a t} - a e^{-b t}) / (b - a) stays below tol: the response from rest
+    of a second-order error dynamics with real poles -a, -b (a < b); e is decreasing, so bisection works."""
+    if a > b:
+        a, b = b, a
+
+    def e(t: float) -> float:
+        if abs(b - a) < 1e-12:
+            return e0 * (1.0 + a * t) * math.exp(-a * t)
+        return e0 * (b * math.exp(-a * t) - a * math.exp(-b * t)) / (b - a)
+
+    lo, hi = 0.0, 1.0
+    while e(hi) > tol:
+        hi *= 2.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if e(mid) > tol else (lo, mid)
+    return hi
+
+
+def _chatter_sentence(g: dict) -> str:
+    tv = {c: _s(g, "case1", c, "torque_total_variation_Nm_per_s") for c in ("ltasmc", "asmc", "pvfc")}
+    if not all(x.n for x in tv.values()):
+        return "- **Chattering.** Not evaluated (a Case 1 run is missing)."
+    smoother = "smoother than" if tv["pvfc"].mean < tv["ltasmc"].mean else "rougher than"
+    return (
+        f"- **Chattering.** Case 1 torque total variation: ASMC (k̇ = a|r|) {tv['asmc'].text()}, LTASMC "
+        f"{tv['ltasmc'].text()}, PVFC {tv['pvfc'].text()} Nm/s. The growing gain of the conventional law never "
+        "decreases, so its discontinuous term K sgn(r) grows; LTASMC's leakage keeps K ≈ |r|/μ tiny, so it "
+        f"behaves like a smooth computed-torque PD, and PVFC (no switching term at all) is {smoother} it."
+    )
+
+
+def _stability_sentence(stability: dict) -> str:
+    def frac(group: str) -> str:
+        d = stability.get(group)
+        f = None if d is None else ((d.get("checks") or {}).get("window") or {}).get("fraction_holds")
+        return "n/a" if f is None else f"{100 * f:.0f} %"
+
+    zeta = (stability.get("case3") or {}).get("zeta")
+    return (
+        "- **Stability bound.** With k̄ from the disturbance actually injected, k̄ = 0 in Cases 1 and 2, so ζ = 0 "
+        f"and eq. (39) demands V̇ ≤ −ΘV; it holds in {frac('case1')} (Case 1) and {frac('case2')} (Case 2) of the "
+        "steady-window samples: sampling, latency and the part of r outside range(J_s) (8 features, 6 joints) act "
+        "as a disturbance that τ_d does not contain. In Case 3 it holds in "
+        f"{frac('case3')} of them, with ζ = {_num(zeta)} from the injected disturbance: trivially, as bound (49) "
+        "is orders of magnitude above the observed ‖r‖ (table below)."
+    )
+
+
+def _explanations(g: dict, config, stability: dict | None = None) -> str:
+    """Where our numbers differ from the paper's, what the paper's own gains predict (computed here)."""
+    from drake_vsadmit.geometry.trajectory import desired_tool_position  # noqa: PLC0415
+    from drake_vsadmit.robot import ArmModel  # noqa: PLC0415
+
+    model = ArmModel.from_config(config)
+    model.set_state(config.robot.q0_rad, config.robot.v0_rad_per_s)
+    p0 = model.contact_frame.CalcPoseInWorld(model.context).translation()
+    e0 = float(np.linalg.norm(p0 - desired_tool_position(0.0, config.trajectory)[0]))
+    lam, phi = min(config.ltasmc.lambda_), min(config.ltasmc.phi)
+    pv = config.pvfc
+    disc = math.sqrt(max(pv.K_dv**2 - 4 * pv.K_pv, 0.0))
+    a_pv, b_pv = (pv.K_dv - disc) / 2, (pv.K_dv + disc) / 2
+    t_lt = {tol: two_pole_settling_time(e0, lam, phi, tol) for tol in (1e-3, 1e-2)}
+    t_pv = {tol: two_pole_settling_time(e0, a_pv, b_pv, tol) for tol in (1e-3, 1e-2)}
+    ours = {c: _s(g, "case1", c, "convergence_time_s") for c in ("ltasmc", "asmc", "pvfc")}
+    ours10 = {c: _s(g, "case1", c, "convergence_time_10mm_s") for c in ("ltasmc", "asmc", "pvfc")}
+    tr = config.trajectory
+    v_circle = tr.circle_radius_m * abs(tr.circle_rate_rad_per_s)
+    T = config.camera.sample_period_s
+    k_p, k_j = config.admittance.k_p, config.admittance.k_j
+    tau_rho = {rho: (1.0 / rho + k_p) / k_j for rho in (config.admittance.rho, 1.0)}
+    lines = [
+        f"- **Approach times.** The tool starts {e0 * 100:.1f} cm from p_d(0) (paper-notes 11). With the paper's "
+        f"gains the sliding dynamics r = ė + λe, ṙ ≈ −φr (μ = 200 keeps K ≈ |r|/μ small, paper-notes 10) give the "
+        f"error response e0 (φe^(−λt) − λe^(−φt))/(φ − λ) with λ = {lam:g}, φ = {phi:g}: it is below 1 mm after "
+        f"{t_lt[1e-3]:.2f} s and below 1 cm after {t_lt[1e-2]:.2f} s. PVFC's PD (K_pv = {pv.K_pv:g}, "
+        f"K_dv = {pv.K_dv:g}) has poles −{a_pv:.2f} and −{b_pv:.2f}: {t_pv[1e-3]:.2f} s to 1 mm, "
+        f"{t_pv[1e-2]:.2f} s to 1 cm. We measure, to 1 mm: LTASMC {ours['ltasmc'].text()} s, ASMC "
+        f"{ours['asmc'].text()} s, PVFC {ours['pvfc'].text()} s, and to 1 cm: {ours10['ltasmc'].text()}, "
+        f"{ours10['asmc'].text()}, {ours10['pvfc'].text()} s. The paper's 0.6 s and 0.8 s are not reachable to "
+        "1 mm with its own gains from this start; they are close to what a 1 cm criterion gives (the paper does "
+        "not state its criterion).",
+        f"- **Tangential error.** The camera sample reaches the controller one period T = {T * 1e3:g} ms late "
+        f"(docs/modelling.md, Sampling), so on the circle (speed {v_circle * 1e3:.0f} mm/s) a controller that "
+        f"tracks the delayed features leads the path by v·T = {v_circle * T:.1e} m: the tangential error of "
+        "LTASMC and ASMC. It is below the paper's 1e-4 m but it is a property of the sampling, not of the law.",
+        f"- **Force convergence.** With perfect tracking the force error decays with time constant "
+        f"(1/ρ + k_p)/k_j: {tau_rho[config.admittance.rho]:.2f} s for our calibrated ρ = "
+        f"{config.admittance.rho:g} (faster still with D_a, see modelling.md) and {tau_rho[1.0]:.2f} s for the "
+        "literal ρ = 1, which cannot give the paper's 0.5–1 s (paper-notes 5). PVFC's force loop is its own PI "
+        f"(K_pf = {pv.K_pf:g}, K_if = {pv.K_if:g}) against the vision PD, hence its slower force convergence.",
+        _chatter_sentence(g),
+        _stability_sentence(stability or {}),
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def write_results(
     outcomes: list[RunOutcome], out_root: Path, report_path: Path, command: str, wall_time_s: float, seeds: int
 ) -> Path:
@@ -413,6 +521,10 @@ def write_results(
         _axis_table(g),
         "\n## Case 3: saturation ±12 Nm, inertia error, image/force noise, torque disturbance\n",
         comparison_table(g, "case3", ("ltasmc", "asmc", "pvfc")),
+        "\n## Why our numbers differ from the paper's, where we know\n",
+        _explanations(g, configs["case1"], {o.spec.group: o.stability for o in outcomes if o.stability})
+        if "case1" in configs
+        else "No Case 1 run.\n",
         "\n## Stability claim (eqs. 39, 44, 47, 49) checked along the LTASMC runs\n",
         "V = ½ rᵀr + ½ (k − k̄)ᵀ(k − k̄) with k̄ from the disturbance actually injected; Θ and ζ as the paper "
         "defines them with M̄ restricted to range(J_s) (paper-notes 1). See `drake_vsadmit/stability.py`.\n",
