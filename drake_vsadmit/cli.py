@@ -197,8 +197,9 @@ def cmd_paper(args: argparse.Namespace) -> int:
             raise ConfigError(f"--report-only needs {runs_file} from an earlier `vsadmit paper --out {out}`")
         outcomes = load_outcomes(runs_file)
         seeds = 1 + max(o.spec.seed for o in outcomes)
-        wall = float(json.loads((out / "wall_time.json").read_text())["wall_time_s"])
-        report = write_results(outcomes, out, Path(args.report), command.strip(), wall, seeds)
+        info = json.loads((out / "run_info.json").read_text())
+        command = f"{info['command']}` (report re-rendered from {runs_file} by `vsadmit paper --report-only"
+        report = write_results(outcomes, out, Path(args.report), command, float(info["wall_time_s"]), seeds)
         print(f"rewrote {report} from {runs_file}")
         return 0
     specs = paper_runs(seeds=args.seeds, duration_s=args.duration)
@@ -211,7 +212,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
         "# Metrics of the seed-0 runs of `vsadmit paper`\n\nDefinitions in docs/modelling.md.\n\n" + metrics_table(rows)
     )
     wall = time.perf_counter() - start
-    (out / "wall_time.json").write_text(json.dumps({"wall_time_s": wall}) + "\n")
+    (out / "run_info.json").write_text(json.dumps({"wall_time_s": wall, "command": command.strip()}) + "\n")
     report = write_results(outcomes, out, Path(args.report), command.strip(), wall, args.seeds)
     print(
         f"wrote {report}, {out}/metrics.md, figures in {out}/figures and one folder per run "

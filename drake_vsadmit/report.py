@@ -147,13 +147,16 @@ def verdicts(outcomes: list[RunOutcome]) -> list[Verdict]:
         "; ".join(f"{CONTROLLER_NAMES[c]} {_fmt(fc[c])} s" for c in (L, A, P)) + " (|F − F_d| < 0.5 N)",
     )
     rho1 = _s(g, "case1_rho1", L, "force_convergence_time_s")
+    rho1_end = _s(g, "case1_rho1", L, "final_force_error_N")
     lit = _s(g, "case1_literal", L, "final_force_error_N")
+    k_p, k_j = 0.02, 0.08  # the paper's force-law gains (Section 5.3)
     add(
         "Force convergence of about 0.5–1 s under the paper's literal admittance (ρ = 1)",
         "Case 1, reading ρ = 1",
         "does not hold" if not (rho1.n and rho1.mean <= 1.0) else "holds",
-        f"ρ = 1: force convergence {_fmt(rho1)} s; fully literal (D_e, B_e): |F − F_d| at the end {_fmt(lit)} N; "
-        "predicted time constant (1 + k_p)/k_j = 12.75 s",
+        f"ρ = 1: settling to 5 % {_fmt(rho1)} (s), |F − F_d| still {_fmt(rho1_end)} N at the end of the run; "
+        f"fully literal (ρ = 1, D_e, B_e): {_fmt(lit)} N at the end; predicted time constant (1 + k_p)/k_j = "
+        f"{(1 + k_p) / k_j:.2f} s",
     )
     fe = {c: _s(g, "case1", c, "max_force_error_N") for c in (L, A, P)}
     add(

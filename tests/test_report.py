@@ -122,3 +122,19 @@ def test_compare_runs_every_controller_of_a_case(tmp_path, capsys):
     table = capsys.readouterr().out
     assert "LTASMC w/o ADM" in table and (tmp_path / "case2" / "comparison.md").is_file()
     assert cli.main(["compare", "--case", "7"]) == 2
+
+
+def test_paper_writes_the_report_and_can_rerender_it_without_simulating(tmp_path):
+    report = tmp_path / "docs" / "results.md"
+    args = ["paper", "--duration", "0.2", "--seeds", "1", "--out", str(tmp_path / "res"), "--report", str(report),
+            "--no-plot", "--workers", "2"]  # fmt: skip
+    assert cli.main(args) == 0
+    text = report.read_text()
+    assert "## Verdicts" in text and "(docs/results.md" not in text
+    assert (report.parent / "figures" / "fig4_case1.png").is_file()
+    report.unlink()
+    assert cli.main(["paper", "--out", str(tmp_path / "res"), "--report", str(report), "--report-only"]) == 0
+    again = report.read_text()
+    assert "re-rendered" in again
+    # Same verdicts and tables: only the first paragraph (how it was generated) differs.
+    assert again.split("## Verdicts", 1)[1] == text.split("## Verdicts", 1)[1]
