@@ -87,6 +87,7 @@ def run_case(config: Config, out_dir: Path | None, plot: bool = True, tag: str =
         integrator=result.integrator,
         accuracy=config.simulation.simulator.accuracy,
         steps=result.steps,
+        joint_limit_margin_rad=result.stats["joint_limit_margin_rad"],
         case=config.case,
         controller=config.controller,
         seed=config.seed,

@@ -10,6 +10,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.diagram import BuiltDiagram, build_diagram
+from drake_vsadmit.metrics import joint_limit_margin_rad
 
 
 @dataclass
@@ -107,5 +108,9 @@ def run_simulation(config: Config, duration_s: float | None = None) -> Simulatio
             "num_derivative_evaluations": float(integrator.get_num_derivative_evaluations()),
             "largest_step_size_s": float(integrator.get_largest_step_size_taken()),
             "num_step_shrinkages_from_error_control": float(integrator.get_num_step_shrinkages_from_error_control()),
+            # A continuous plant does not enforce the URDF's joint limits: check the run against them.
+            "joint_limit_margin_rad": joint_limit_margin_rad(
+                ts["q"], built.robot.plant.GetPositionLowerLimits(), built.robot.plant.GetPositionUpperLimits()
+            ),
         },
     )
