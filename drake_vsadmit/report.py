@@ -43,6 +43,7 @@ TABLE_METRICS = (
     ("torque_power_above_50Hz_Nm2", "torque power above 50 Hz [Nm²]", "{:.3g}"),
     ("max_abs_torque_Nm", "max |τ| commanded [Nm]", "{:.3g}"),
     ("saturated_fraction", "fraction of ticks saturated", "{:.3f}"),
+    ("joint_limit_margin_rad", "smallest distance to a joint limit [rad]", "{:.3f}"),
 )
 
 CONTROLLER_NAMES = {"ltasmc": "LTASMC", "ltasmc-noadm": "LTASMC w/o ADM", "asmc": "ASMC", "pvfc": "PVFC"}
