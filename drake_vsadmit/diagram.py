@@ -31,12 +31,10 @@ class BuiltDiagram:
     robot: RobotHandles
     systems: dict[str, LeafSystem]
     loggers: dict[str, VectorLogSink] = field(default_factory=dict)
-    #: Time series that :mod:`drake_vsadmit.simulate` logs, by name -> (system name, output port name).
-    logged: dict[str, tuple[str, str]] = field(default_factory=dict)
 
 
 #: What is logged at the control rate: timeseries name -> (system, output port).  Controller-specific
-#: entries (k, xi, r, e_c) are chosen in build_diagram; :func:`simulate.collect_timeseries` fills the ones a
+#: entries (k, xi, r, e_c) are added in build_diagram; :func:`simulate.collect_timeseries` fills the ones a
 #: controller does not have (ξ ≡ 0 without the ADM; k, r undefined, NaN, for PVFC, whose e_c is e_s).
 LOGGED_SIGNALS = {
     "state": ("plant", "state"),
@@ -52,10 +50,6 @@ LOGGED_SIGNALS = {
     "F_d": ("desired_trajectory", "F_d"),
     "p_d": ("desired_trajectory", "p_d"),
     "p_r": ("vision_admittance_reference", "p_r"),
-    "k": ("controller", "k"),
-    "xi": ("auxiliary_dynamics", "xi"),
-    "r": ("controller", "r"),
-    "e_c": ("controller", "e_c"),
 }
 
 
@@ -167,7 +161,7 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
     connect(force.GetOutputPort("F_meas"), controller.GetInputPort("F_meas"))
     connect(controller.GetOutputPort("tau"), saturation.GetInputPort("tau"))
     connect(saturation.GetOutputPort("tau_applied"), plant.get_actuation_input_port(robot.arm))
-    logged = {k: v for k, v in LOGGED_SIGNALS.items() if k not in ("k", "xi", "r", "e_c")}
+    logged = dict(LOGGED_SIGNALS)
     if kind == "pvfc":
         # PVFC tracks the desired features directly with its own force PI (eqs. 56-57); the reference
         # generator stays in the diagram only so that s_r and p_r are logged alike for every controller.
@@ -206,4 +200,4 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
 
     diagram = builder.Build()
     diagram.set_name("vsadmit_" + config.controller)
-    return BuiltDiagram(diagram=diagram, robot=robot, systems=systems, loggers=loggers, logged=logged)
+    return BuiltDiagram(diagram=diagram, robot=robot, systems=systems, loggers=loggers)
