@@ -1,12 +1,15 @@
 # The README's two quick-start commands: `make run` (the main job) and `make test` (the test suite).
+# `make run` writes only under results/ (ignored by git); `make report` regenerates the committed docs/results.md.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-# Seeds per controller for Case 3 and Case 1 with noise (`make run SEEDS=20` for the 20-seed statistics).
+# Seeds per controller for Case 3 and Case 1 with noise: `make run` (quick look) and `make report` (the committed
+# report's statistics).
 SEEDS ?= 6
+REPORT_SEEDS ?= 20
 
-.PHONY: run test lint bench clean
+.PHONY: run report test lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,7 +18,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/vsadmit paper --seeds $(SEEDS) --out results --report docs/results.md
+	$(BIN)/vsadmit paper --seeds $(SEEDS) --out results --report results/results.md
+
+report: $(STAMP)
+	$(BIN)/vsadmit paper --seeds $(REPORT_SEEDS) --out results/report --report docs/results.md
 
 test: $(STAMP)
 	$(BIN)/ruff check .

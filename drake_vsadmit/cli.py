@@ -4,152 +4,34 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
-import numpy as np
-import yaml
-
-from drake_vsadmit.config import CONTROLLERS, Config, ConfigError, case_path, dump_config, load_config, replace
-
-TIMESERIES_KEYS = (
-    "t",
-    "q",
-    "v",
-    "tau_cmd",
-    "tau_applied",
-    "s",
-    "s_true",
-    "Z",
-    "s_d",
-    "s_r",
-    "F_n",
-    "F_meas",
-    "F_d",
-    "p_tool",
-    "p_d",
-    "p_r",
-    "X_WC",
-    "k",
-    "xi",
-    "r",
-    "e_c",
-)
+from drake_vsadmit.config import CONTROLLERS, ConfigError, resolve_config
+from drake_vsadmit.experiments import CASE_CONTROLLERS
 
 
-def _json_value(x: object) -> object:
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def resolve_config(
-    case: str,
-    controller: str | None = None,
-    duration: float | None = None,
-    seed: int | None = None,
-    rho: float | None = None,
-    overrides: list[str] | None = None,
-) -> Config:
-    """The configuration of a case file with command-line changes applied (and validated)."""
-    config = load_config(case_path(case))
+def _changes(args: argparse.Namespace) -> dict[str, object]:
+    """The configuration changes that ``vsadmit run``'s own flags stand for (``--set`` comes on top)."""
     changes: dict[str, object] = {}
-    if controller is not None:
-        changes["controller"] = controller
-    if duration is not None:
-        changes["simulation.duration_s"] = float(duration)
-    if seed is not None:
-        changes["seed"] = int(seed)
-    if rho is not None:
-        changes["admittance.rho"] = float(rho)
-    for item in overrides or []:
-        if "=" not in item:
-            raise ConfigError(f"--set expects KEY=VALUE (dotted key, YAML value), got {item!r}")
-        key, value = item.split("=", 1)
-        changes[key.strip()] = yaml.safe_load(value)
-    return replace(config, **changes) if changes else config
-
-
-def run_case(config: Config, out_dir: Path | None, plot: bool = True, tag: str = "", return_timeseries: bool = False):
-    """Simulate ``config``; into ``out_dir`` (unless None) write metrics.json, timeseries.npz, config.yaml and
-    the figures.  Returns the metrics (and the time series when ``return_timeseries``)."""
-    from drake_vsadmit.metrics import compute_metrics  # noqa: PLC0415 (heavy imports only when running)
-    from drake_vsadmit.simulate import run_simulation  # noqa: PLC0415
-
-    result = run_simulation(config)
-    ts = result.timeseries
-    metrics: dict[str, object] = dict(compute_metrics(ts, config))
-    metrics.update(
-        wall_time_s=result.wall_time_s,
-        sim_time_s=result.sim_time_s,
-        realtime_factor=result.realtime_factor,
-        integrator=result.integrator,
-        accuracy=config.simulation.simulator.accuracy,
-        steps=result.steps,
-        joint_limit_margin_rad=result.stats["joint_limit_margin_rad"],
-        case=config.case,
-        controller=config.controller,
-        seed=config.seed,
-        rho=config.admittance.rho,
-    )
-    if out_dir is not None:
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "config.yaml").write_text(dump_config(config))
-        (out_dir / "metrics.json").write_text(
-            json.dumps({k: _json_value(v) for k, v in metrics.items()}, indent=2) + "\n"
-        )
-        np.savez_compressed(out_dir / "timeseries.npz", **{k: ts[k] for k in TIMESERIES_KEYS})
-        if plot:
-            from drake_vsadmit.plots import write_case_figures  # noqa: PLC0415
-
-            write_case_figures(ts, config, out_dir, tag=tag)
-    return (metrics, ts) if return_timeseries else metrics
-
-
-METRICS_TABLE_KEYS = (
-    ("convergence_time_s", "convergence (1 mm) [s]", "{:.3f}"),
-    ("image_convergence_time_s", "image convergence (1 px) [s]", "{:.3f}"),
-    ("max_force_error_N", "max |F - F_d| [N]", "{:.2e}"),
-    ("rms_force_error_N", "rms F error [N]", "{:.2e}"),
-    ("max_tangential_error_m", "max tangential error [m]", "{:.2e}"),
-    ("rms_tangential_error_m", "rms tangential error [m]", "{:.2e}"),
-    ("max_error_vs_reference_m", "max |p - p_r| [m]", "{:.2e}"),
-    ("torque_total_variation_Nm_per_s", "torque TV [Nm/s]", "{:.3g}"),
-    ("max_abs_torque_Nm", "max |tau| [Nm]", "{:.3g}"),
-    ("saturated_fraction", "saturated fraction", "{:.3f}"),
-    ("final_force_error_N", "final |F - F_d| [N]", "{:.2e}"),
-    ("realtime_factor", "real-time factor", "{:.2f}"),
-)
-
-
-def metrics_table(rows: dict[str, dict[str, object]]) -> str:
-    """A Markdown table, one column per run."""
-    names = list(rows)
-    lines = ["| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
-    for key, label, fmt in METRICS_TABLE_KEYS:
-        cells = []
-        for name in names:
-            v = rows[name].get(key)
-            cells.append("n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v))
-        lines.append(f"| {md_cell(label)} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def md_cell(text: str) -> str:
-    """Text for a Markdown table cell: a literal '|' (as in |F - F_d|) must not split the cell."""
-    return str(text).replace("|", "\\|")
-
-
-#: Controllers compared in each case by ``vsadmit compare``.
-CASE_CONTROLLERS = {"1": ("ltasmc", "asmc", "pvfc"), "2": ("ltasmc", "ltasmc-noadm"), "3": ("ltasmc", "asmc", "pvfc")}
+    if args.controller is not None:
+        changes["controller"] = args.controller
+    if args.duration is not None:
+        changes["simulation.duration_s"] = float(args.duration)
+    if args.seed is not None:
+        changes["seed"] = int(args.seed)
+    if args.rho is not None:
+        changes["admittance.rho"] = float(args.rho)
+    return changes
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    config = resolve_config(args.case, args.controller, args.duration, args.seed, args.rho, args.set)
+    from drake_vsadmit.metrics import metrics_table  # noqa: PLC0415 (heavy imports only when running)
+    from drake_vsadmit.runs import run_case  # noqa: PLC0415
+
+    config = resolve_config(args.case, _changes(args), args.set or [])
     out = Path(args.out) if args.out else Path("results") / f"{config.case}_{config.controller}"
-    metrics = run_case(config, out, plot=not args.no_plot)
+    metrics = run_case(config, out, plot=not args.no_plot).metrics
     if args.replay:
         from drake_vsadmit.replay import write_replay  # noqa: PLC0415
 
@@ -161,6 +43,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from drake_vsadmit.experiments import RunSpec, group_metrics, run_all  # noqa: PLC0415
+    from drake_vsadmit.fileio import write_text_atomic  # noqa: PLC0415
     from drake_vsadmit.report import comparison_table  # noqa: PLC0415
 
     case = str(args.case).removeprefix("case")
@@ -178,15 +61,20 @@ def cmd_compare(args: argparse.Namespace) -> int:
             print(f"FAILED {o.spec.name}: {o.error}", file=sys.stderr)
     table = comparison_table(group_metrics(outcomes), f"case{case}", CASE_CONTROLLERS[case])
     print(table)
-    (out / f"case{case}").mkdir(parents=True, exist_ok=True)
-    (out / f"case{case}" / "comparison.md").write_text(table)
+    write_text_atomic(out / f"case{case}" / "comparison.md", table)
     return 1 if any(o.error for o in outcomes) else 0
+
+
+def _report_path(args: argparse.Namespace) -> Path:
+    return Path(args.report) if args.report else Path(args.out) / "results.md"
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
     import time  # noqa: PLC0415
 
     from drake_vsadmit.experiments import load_outcomes, paper_runs, run_all, save_outcomes  # noqa: PLC0415
+    from drake_vsadmit.fileio import write_json_atomic, write_text_atomic  # noqa: PLC0415
+    from drake_vsadmit.metrics import metrics_table  # noqa: PLC0415
     from drake_vsadmit.report import write_results  # noqa: PLC0415
 
     start = time.perf_counter()
@@ -200,7 +88,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
         seeds = 1 + max(o.spec.seed for o in outcomes)
         info = json.loads((out / "run_info.json").read_text())
         command = f"{info['command']}` (report re-rendered from {runs_file} by `vsadmit paper --report-only"
-        report = write_results(outcomes, out, Path(args.report), command, float(info["wall_time_s"]), seeds)
+        report = write_results(outcomes, out, _report_path(args), command, float(info["wall_time_s"]), seeds)
         print(f"rewrote {report} from {runs_file}")
         return 0
     specs = paper_runs(seeds=args.seeds, duration_s=args.duration)
@@ -209,12 +97,14 @@ def cmd_paper(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     save_outcomes(outcomes, runs_file)
     rows = {o.spec.name: o.metrics for o in outcomes if o.spec.seed == 0 and not o.error}
-    (out / "metrics.md").write_text(
-        "# Metrics of the seed-0 runs of `vsadmit paper`\n\nDefinitions in docs/modelling.md.\n\n" + metrics_table(rows)
+    write_text_atomic(
+        out / "metrics.md",
+        "# Metrics of the seed-0 runs of `vsadmit paper`\n\nDefinitions in docs/modelling.md.\n\n"
+        + metrics_table(rows),
     )
     wall = time.perf_counter() - start
-    (out / "run_info.json").write_text(json.dumps({"wall_time_s": wall, "command": command.strip()}) + "\n")
-    report = write_results(outcomes, out, Path(args.report), command.strip(), wall, args.seeds)
+    write_json_atomic(out / "run_info.json", {"wall_time_s": wall, "command": command.strip()}, indent=None)
+    report = write_results(outcomes, out, _report_path(args), command.strip(), wall, args.seeds)
     print(
         f"wrote {report}, {out}/metrics.md, figures in {out}/figures and one folder per run "
         f"({time.perf_counter() - start:.0f} s)"
@@ -236,7 +126,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_diagram(args: argparse.Namespace) -> int:
-    from drake_vsadmit.diagrams import GraphvizMissingError, write_diagrams  # noqa: PLC0415
+    from drake_vsadmit.graphviz import GraphvizMissingError, write_diagrams  # noqa: PLC0415
 
     try:
         written = write_diagrams(Path(args.out), dot_only=args.dot_only)
@@ -261,7 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
         "DIR/timeseries.npz, DIR/config.yaml and PNG figures.",
     )
     run.add_argument("--case", default="1", help="case number (cases/caseN.yaml) or a YAML path (default: 1)")
-    run.add_argument("--controller", choices=CONTROLLERS, default=None, help="controller (default: the case file's)")
+    run.add_argument(
+        "--controller", choices=list(CONTROLLERS), default=None, help="controller (default: the case file's)"
+    )
     run.add_argument("--out", default=None, help="output folder (default: results/<case>_<controller>)")
     run.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the case's, 20)")
     run.add_argument("--seed", type=int, default=None, help="seed of every random draw (default: the case's, 0)")
@@ -315,7 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds", type=int, default=6, help="seeds per controller in Case 3 and Case 1 with noise (default 6)"
     )
     paper.add_argument("--out", default="results", help="output folder (default: results)")
-    paper.add_argument("--report", default="docs/results.md", help="report path (default: docs/results.md)")
+    paper.add_argument(
+        "--report",
+        default=None,
+        help="report path (default: OUT/results.md; `make report` writes the committed docs/results.md)",
+    )
     paper.add_argument("--duration", type=float, default=None, help="simulated time per run [s] (default 20)")
     paper.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     paper.add_argument("--no-plot", action="store_true", help="skip the per-run figures (paper figures are drawn)")

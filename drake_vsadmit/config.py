@@ -13,10 +13,36 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
-#: Names of the controllers that :func:`drake_vsadmit.diagram.build_diagram` knows.
-CONTROLLERS = ("ltasmc", "ltasmc-noadm", "asmc", "pvfc")
+from drake_vsadmit import resources
 
 N_FEATURES = 8  # 4 image points, (u, v) each
+
+
+@dataclass(frozen=True)
+class ControllerChoice:
+    """What a controller name means: the configuration section its gains come from and whether it has the
+    auxiliary dynamic model (the one place the ADM is switched).  How each section's system is built is
+    :data:`drake_vsadmit.controllers.FACTORIES`."""
+
+    section: str
+    uses_adm: bool
+    label: str
+    description: str
+
+
+#: Every controller, by the name used in configurations and on the command line.
+CONTROLLERS: dict[str, ControllerChoice] = {
+    "ltasmc": ControllerChoice("ltasmc", True, "LTASMC", "the paper's leakage-type adaptive SMC with the ADM"),
+    "ltasmc-noadm": ControllerChoice("ltasmc", False, "LTASMC w/o ADM", "LTASMC without the ADM (Case 2)"),
+    "asmc": ControllerChoice("asmc", True, "ASMC", "conventional adaptive SMC baseline, eq. 55, with the ADM"),
+    "pvfc": ControllerChoice("pvfc", False, "PVFC", "parallel vision/force control baseline, eqs. 56-57"),
+}
+
+# The sliding-mode gains of Section 5.3, shared by LTASMC (Controller 1) and ASMC ("other elements the same
+# as Controller 1", eq. 55): one home for both sections' defaults.
+PAPER_LAMBDA = 5.0
+PAPER_PHI = 10.0
+PAPER_K0 = 0.0
 
 
 def _vec(value: float, n: int) -> list[float]:
@@ -148,20 +174,21 @@ class AuxiliaryDynamicsConfig:
 class LTASMCConfig:
     """LT adaptive sliding-mode controller (eqs. 29-35), one gain per image feature."""
 
-    lambda_: list[float] = field(default_factory=lambda: _vec(5.0, N_FEATURES))
-    phi: list[float] = field(default_factory=lambda: _vec(10.0, N_FEATURES))
+    lambda_: list[float] = field(default_factory=lambda: _vec(PAPER_LAMBDA, N_FEATURES))
+    phi: list[float] = field(default_factory=lambda: _vec(PAPER_PHI, N_FEATURES))
     mu: list[float] = field(default_factory=lambda: _vec(200.0, N_FEATURES))
-    k0: list[float] = field(default_factory=lambda: _vec(0.0, N_FEATURES))
-    #: Use the auxiliary dynamic model's states in e_c and v (False: xi treated as 0); the controller
-    #: "ltasmc-noadm" sets it False.
-    use_auxiliary_dynamics: bool = True
+    k0: list[float] = field(default_factory=lambda: _vec(PAPER_K0, N_FEATURES))
 
 
 @dataclass
 class ASMCConfig:
     """Conventional adaptive SMC baseline (eq. 55, paper-notes 8): LTASMC with k̇ = a |r| ("integral") or the
-    literal static k = a |r| ("static"); everything else as LTASMC."""
+    literal static k = a |r| ("static"); the sliding variable's λ, φ and k(0) are its own, with LTASMC's values
+    as defaults."""
 
+    lambda_: list[float] = field(default_factory=lambda: _vec(PAPER_LAMBDA, N_FEATURES))
+    phi: list[float] = field(default_factory=lambda: _vec(PAPER_PHI, N_FEATURES))
+    k0: list[float] = field(default_factory=lambda: _vec(PAPER_K0, N_FEATURES))
     a: list[float] = field(default_factory=lambda: _vec(1.0, N_FEATURES))
     law: str = "integral"
 
@@ -351,6 +378,9 @@ def _validate(c: Config) -> None:
     _vector("ltasmc.phi", lt.phi, N_FEATURES, positive=True)
     _vector("ltasmc.mu", lt.mu, N_FEATURES, positive=True)
     _vector("ltasmc.k0", lt.k0, N_FEATURES, nonneg=True)
+    _vector("asmc.lambda_", c.asmc.lambda_, N_FEATURES, positive=True)
+    _vector("asmc.phi", c.asmc.phi, N_FEATURES, positive=True)
+    _vector("asmc.k0", c.asmc.k0, N_FEATURES, nonneg=True)
     _vector("asmc.a", c.asmc.a, N_FEATURES, nonneg=True)
     _require(c.asmc.law in ("integral", "static"), "asmc.law", c.asmc.law, "'integral' or 'static'")
     for name in ("K_dv", "K_pv", "K_pf", "K_if"):
@@ -377,8 +407,8 @@ def _validate(c: Config) -> None:
 # ----------------------------------------------------------------------------------------------------------
 # YAML in and out
 
-#: Folder of the case files shipped with the repository.
-CASES_DIR = Path(__file__).resolve().parent.parent / "cases"
+#: Folder of the shipped case files (the repository's ``cases/``; in a wheel install, its package data).
+CASES_DIR = resources.cases_dir()
 
 
 def case_path(case: str | int) -> Path:
@@ -386,14 +416,17 @@ def case_path(case: str | int) -> Path:
     name = str(case)
     if name.isdigit():
         name = f"case{name}"
-    candidate = CASES_DIR / f"{name}.yaml"
-    if candidate.exists():
-        return candidate
+    try:
+        return resources.case_file(f"{name}.yaml")  # exactly cases/<name>.yaml, as a file name
+    except (FileNotFoundError, ValueError):
+        pass
     path = Path(name)
     if path.exists():
         return path
-    known = sorted(p.stem for p in CASES_DIR.glob("*.yaml"))
-    raise ConfigError(f"unknown case {case!r}: neither {candidate} nor {path} exists; shipped cases: {known}")
+    candidate = CASES_DIR / f"{name}.yaml"
+    raise ConfigError(
+        f"unknown case {case!r}: neither {candidate} nor {path} exists; shipped cases: {resources.case_names()}"
+    )
 
 
 def load_config(filename: str | Path | None = None, data: str | None = None) -> Config:
@@ -431,3 +464,21 @@ def replace(config: Config, **changes: object) -> Config:
             raise ConfigError(f"unknown configuration field {dotted!r}")
         setattr(obj, leaf, value)
     return new.validate()
+
+
+def parse_override(item: str) -> tuple[str, object]:
+    """``KEY=VALUE`` of ``--set``: a dotted configuration key and a YAML value."""
+    import yaml  # noqa: PLC0415
+
+    if "=" not in item:
+        raise ConfigError(f"--set expects KEY=VALUE (dotted key, YAML value), got {item!r}")
+    key, value = item.split("=", 1)
+    return key.strip(), yaml.safe_load(value)
+
+
+def resolve_config(case: str | int, changes: dict[str, object] | None = None, overrides: list[str] = ()) -> Config:
+    """The configuration of a case (number, name or YAML path) with dotted-path changes and ``--set`` items."""
+    config = load_config(case_path(case))
+    all_changes = dict(changes or {})
+    all_changes.update(parse_override(item) for item in overrides)
+    return replace(config, **all_changes) if all_changes else config

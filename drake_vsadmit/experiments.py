@@ -17,12 +17,28 @@ import numpy as np
 from scipy import stats
 
 from drake_vsadmit.config import Config, case_path, load_config, replace
+from drake_vsadmit.fileio import json_safe, write_json_atomic
+from drake_vsadmit.runs import run_case, write_stability
 
-#: The noise of Case 3 (paper-notes 15), switched on in Case 1 as a control experiment.
-NOISE_STD = 10.0 ** (-32.0 / 20.0)
-CASE1_NOISE_CHANGES = {"camera.pixel_noise_std_px": NOISE_STD, "force_sensor.noise_std_N": NOISE_STD}
+#: Fields whose Case 3 values (cases/case3.yaml, paper-notes 15) are switched on in Case 1 as a control
+#: experiment: the pixel and force noise, nothing else.
+CASE1_NOISE_FIELDS = ("camera.pixel_noise_std_px", "force_sensor.noise_std_N")
+
+
+def case1_noise_changes() -> dict[str, object]:
+    """The Case 1-with-noise changes, read from the Case 3 file (the one home of the noise level)."""
+    case3 = load_config(case_path("case3"))
+    changes: dict[str, object] = {}
+    for dotted in CASE1_NOISE_FIELDS:
+        value: object = case3
+        for part in dotted.split("."):
+            value = getattr(value, part)
+        changes[dotted] = value
+    return changes
 
 PAPER_CONTROLLERS = ("ltasmc", "asmc", "pvfc")
+#: Controllers compared in each case by ``vsadmit compare``.
+CASE_CONTROLLERS = {"1": ("ltasmc", "asmc", "pvfc"), "2": ("ltasmc", "ltasmc-noadm"), "3": ("ltasmc", "asmc", "pvfc")}
 
 
 @dataclass(frozen=True)
@@ -72,32 +88,19 @@ def paper_runs(seeds: int = 10, duration_s: float | None = None) -> list[RunSpec
     ]  # fmt: skip
     for c in ("ltasmc", "ltasmc-noadm"):
         specs.append(RunSpec("case2", "case2", c, duration_s=duration_s))
+    noise = tuple(case1_noise_changes().items())
     for seed in range(seeds):
         for c in PAPER_CONTROLLERS:
             specs.append(RunSpec("case3", "case3", c, seed=seed, duration_s=duration_s, save_timeseries=seed == 0))
             specs.append(
-                RunSpec("case1_noise", "case1", c, seed=seed, changes=tuple(CASE1_NOISE_CHANGES.items()),
+                RunSpec("case1_noise", "case1", c, seed=seed, changes=noise,
                         duration_s=duration_s, save_timeseries=seed == 0)
             )  # fmt: skip
     return specs
 
 
-def _json_safe(x: object) -> object:
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, np.generic):
-        return _json_safe(x.item())
-    return x
-
-
 def execute(spec: RunSpec, out_root: Path | None, plot: bool = True, stability: bool = True) -> RunOutcome:
     """Run one spec (in this process); write its folder under out_root if it saves its time series."""
-    from drake_vsadmit.cli import run_case  # noqa: PLC0415 (avoids an import cycle)
-
     config = spec.config()
     out_dir = None
     if out_root is not None and spec.save_timeseries:
@@ -105,19 +108,17 @@ def execute(spec: RunSpec, out_root: Path | None, plot: bool = True, stability: 
         if spec.seed:
             out_dir = out_dir / f"seed{spec.seed}"
     try:
-        metrics, ts = run_case(
-            config, out_dir, plot=plot and out_dir is not None, tag=spec.name, return_timeseries=True
-        )
+        record = run_case(config, out_dir, plot=plot and out_dir is not None, tag=spec.name)
     except Exception as e:  # reported, not hidden: the report says which run failed and why
         return RunOutcome(spec, {}, out_dir, error=f"{type(e).__name__}: {e}")
     report = None
     if stability and spec.controller == "ltasmc" and spec.seed == 0:
         from drake_vsadmit.stability import stability_report  # noqa: PLC0415
 
-        report = _json_safe(stability_report(ts, config).to_dict())
+        report = json_safe(stability_report(record.timeseries, config).to_dict())
         if out_dir is not None:
-            (out_dir / "stability.json").write_text(json.dumps(report, indent=2) + "\n")
-    return RunOutcome(spec, metrics, out_dir, stability=report)
+            write_stability(out_dir, report)
+    return RunOutcome(spec, record.metrics, out_dir, stability=report)
 
 
 def _execute_star(args: tuple) -> RunOutcome:
@@ -197,14 +198,14 @@ def save_outcomes(outcomes: list[RunOutcome], path: Path) -> None:
         {
             "spec": {**{k: getattr(o.spec, k) for k in ("group", "case", "controller", "seed", "duration_s",
                                                           "save_timeseries")}, "changes": list(o.spec.changes)},
-            "metrics": _json_safe(o.metrics),
+            "metrics": o.metrics,
             "stability": o.stability,
             "out_dir": None if o.out_dir is None else str(o.out_dir),
             "error": o.error,
         }
         for o in outcomes
     ]  # fmt: skip
-    Path(path).write_text(json.dumps(rows, indent=1) + "\n")
+    write_json_atomic(path, rows, indent=1)
 
 
 def load_outcomes(path: Path) -> list[RunOutcome]:

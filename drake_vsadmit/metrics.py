@@ -3,15 +3,104 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from drake_vsadmit.config import Config
+from drake_vsadmit.markdown import format_number, md_cell
 
 #: Window of the steady-state metrics [s]: after the t = 3 s transient has died out (paper-notes 12).
 STEADY_WINDOW_S = (5.0, 20.0)
 POSITION_TOLERANCE_M = 1e-3
 IMAGE_TOLERANCE_PX = 1.0
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One metric of ``metrics.json``: its key, a label for tables, its unit and its print format."""
+
+    key: str
+    label: str
+    unit: str
+    fmt: str = "{:.3g}"
+    #: A time on the control grid (reported rounded to the control tick, not as 0.9580000000000001).
+    on_tick: bool = False
+
+    @property
+    def heading(self) -> str:
+        """``label [unit]`` (the unit left out for dimensionless metrics)."""
+        return f"{self.label} [{self.unit}]" if self.unit else self.label
+
+    def text(self, value: object) -> str:
+        return format_number(value, self.fmt)
+
+
+#: Every metric a run reports, by key: the one home of their names, labels, units and formats.  Definitions
+#: are in docs/modelling.md ("Metrics"); the steady window is STEADY_WINDOW_S, the approach [0, hold_end_s].
+METRICS: dict[str, Metric] = {
+    m.key: m
+    for m in (
+        Metric("convergence_time_s", "approach convergence, 1 mm", "s", "{:.3f}", on_tick=True),
+        Metric("convergence_time_10mm_s", "approach convergence, 10 mm", "s", "{:.3f}", on_tick=True),
+        Metric("image_convergence_time_s", "image convergence, 1 px", "s", "{:.3f}", on_tick=True),
+        Metric("convergence_time_x_s", "approach convergence of |e_x|, 1 mm", "s", "{:.3f}", on_tick=True),
+        Metric("convergence_time_y_s", "approach convergence of |e_y|, 1 mm", "s", "{:.3f}", on_tick=True),
+        Metric("convergence_time_z_s", "approach convergence of |e_z|, 1 mm", "s", "{:.3f}", on_tick=True),
+        Metric("force_convergence_time_s", "force convergence after the command, 5 %", "s", "{:.3f}", on_tick=True),
+        Metric("max_force_error_N", "max |F − F_d|, steady window", "N"),
+        Metric("rms_force_error_N", "rms F − F_d, steady window", "N"),
+        Metric("final_force_error_N", "final |F − F_d|", "N"),
+        Metric("max_tangential_error_m", "max tangential error, steady window", "m"),
+        Metric("rms_tangential_error_m", "rms tangential error, steady window", "m"),
+        Metric("max_error_vs_reference_m", "max ‖p − p_r‖, steady window", "m"),
+        Metric("torque_total_variation_Nm_per_s", "torque total variation", "Nm/s"),
+        Metric("torque_power_above_50Hz_Nm2", "torque power above 50 Hz", "Nm²"),
+        Metric("max_abs_torque_Nm", "max |τ| commanded", "Nm"),
+        Metric("saturated_fraction", "fraction of ticks saturated", "", "{:.3f}"),
+        Metric("steady_window_start_s", "steady window start", "s", "{:.3f}", on_tick=True),
+        Metric("steady_window_end_s", "steady window end", "s", "{:.3f}", on_tick=True),
+        Metric("joint_limit_margin_rad", "smallest distance to a joint limit", "rad", "{:.3f}"),
+        Metric("wall_time_s", "wall time", "s", "{:.2f}"),
+        Metric("sim_time_s", "simulated time", "s", "{:.3f}"),
+        Metric("realtime_factor", "real-time factor", "", "{:.2f}"),
+        Metric("steps", "integrator steps", "", "{:d}"),
+    )
+}
+
+#: The metrics of the one-table summaries (``vsadmit run``, results/metrics.md).
+SUMMARY_METRICS = (
+    "convergence_time_s",
+    "image_convergence_time_s",
+    "max_force_error_N",
+    "rms_force_error_N",
+    "max_tangential_error_m",
+    "rms_tangential_error_m",
+    "max_error_vs_reference_m",
+    "torque_total_variation_Nm_per_s",
+    "max_abs_torque_Nm",
+    "saturated_fraction",
+    "final_force_error_N",
+    "realtime_factor",
+)
+
+
+def round_to_tick(value: float, period_s: float) -> float:
+    """A time on the control grid as the nearest multiple of the period, printed digits cleaned (NaN stays)."""
+    if not math.isfinite(value):
+        return value
+    return float(f"{round(value / period_s) * period_s:.12g}")
+
+
+def metrics_table(rows: dict[str, dict[str, object]], keys: tuple[str, ...] = SUMMARY_METRICS) -> str:
+    """A Markdown table of metrics, one column per run (``rows``: run name -> its metrics.json)."""
+    names = list(rows)
+    lines = ["| metric | " + " | ".join(md_cell(n) for n in names) + " |", "|---|" + "---|" * len(names)]
+    for key in keys:
+        metric = METRICS[key]
+        cells = [metric.text(rows[name].get(key)) for name in names]
+        lines.append(f"| {md_cell(metric.heading)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def settling_time(t: np.ndarray, error: np.ndarray, tolerance: float, window: tuple[float, float]) -> float:
@@ -82,7 +171,7 @@ def compute_metrics(
     nj = ts["tau_cmd"].shape[1]
     lo = np.asarray(sat.tau_min_Nm) if sat.enabled else np.full(nj, -np.inf)
     hi = np.asarray(sat.tau_max_Nm) if sat.enabled else np.full(nj, np.inf)
-    return {
+    metrics = {
         "convergence_time_s": settling_time(t, e_pos, POSITION_TOLERANCE_M, approach),
         # The paper does not define its criterion; a looser one shows how much the tolerance matters.
         "convergence_time_10mm_s": settling_time(t, e_pos, 10 * POSITION_TOLERANCE_M, approach),
@@ -107,6 +196,8 @@ def compute_metrics(
         "steady_window_start_s": float(steady_window[0]),
         "steady_window_end_s": float(min(steady_window[1], t[-1])),
     }
+    T = config.control.period_s
+    return {k: round_to_tick(v, T) if METRICS[k].on_tick else v for k, v in metrics.items()}
 
 
 FORCE_TOLERANCE_FRACTION = 0.05

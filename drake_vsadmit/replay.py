@@ -10,8 +10,8 @@ or from Python::
     write_replay(Path("results/mine"), Path("mine.html"), fps=30)
 
 The run folder must hold ``config.yaml`` (the resolved configuration) and ``timeseries.npz`` (keys ``t``,
-``q``, ``p_tool``, ``p_d``, ``X_WC``, ``Z``, ...; see ``drake_vsadmit.cli.TIMESERIES_KEYS``).  Nothing is
-simulated: a visualization-only diagram (the plant and scene graph of
+``q``, ``p_tool``, ``p_d``, ``X_WC``, ``Z``, ...; see :mod:`drake_vsadmit.runs` and :mod:`drake_vsadmit.signals`).
+Nothing is simulated: a visualization-only diagram (the plant and scene graph of
 :func:`drake_vsadmit.robot.add_robot_and_surface` and a ``MeshcatVisualizer``, illustration role) is posed at
 the logged joint positions, subsampled to ``fps`` frames per second, and recorded into a Meshcat animation.
 Drawn on top of the arm and the surface patch:
@@ -46,8 +46,8 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_vsadmit.config import load_config
 from drake_vsadmit.robot import add_robot_and_surface
+from drake_vsadmit.runs import TIMESERIES_FILE, load_config_of, load_timeseries
 
 #: Meshcat scene-tree prefix of everything this module draws besides the plant's geometry.
 PREFIX = "replay"
@@ -184,15 +184,11 @@ def write_replay(run_dir: Path, html_path: Path, fps: float = 30.0, meshcat: Mes
     run_dir, html_path = Path(run_dir), Path(html_path)
     if not fps > 0:
         raise ValueError(f"fps must be > 0, got {fps}")
-    for name in ("config.yaml", "timeseries.npz"):
-        if not (run_dir / name).is_file():
-            raise FileNotFoundError(f"{run_dir / name} not found: is {run_dir} a folder written by `vsadmit run`?")
-    config = load_config(run_dir / "config.yaml")
-    with np.load(run_dir / "timeseries.npz") as data:
-        ts = {k: data[k] for k in data.files}
+    config = load_config_of(run_dir)
+    ts = load_timeseries(run_dir)
     missing = [k for k in ("t", "q", "p_tool", "p_d", "X_WC") if k not in ts]
     if missing:
-        raise KeyError(f"{run_dir / 'timeseries.npz'} lacks {missing}")
+        raise KeyError(f"{run_dir / TIMESERIES_FILE} lacks {missing}")
 
     own_meshcat = meshcat is None
     if own_meshcat:

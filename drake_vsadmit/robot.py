@@ -25,6 +25,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_vsadmit import resources
 from drake_vsadmit.config import Config, ConfigError, RobotConfig, SurfaceConfig
 from drake_vsadmit.geometry.camera import (
     PinholeIntrinsics,
@@ -35,21 +36,43 @@ from drake_vsadmit.geometry.camera import (
     project_with_derivatives,
 )
 
-#: The repository's URDF folder.
-URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+#: The shipped URDF folder (the repository's ``urdf/``; in a wheel install, its package data).
+URDF_DIR = resources.urdf_dir()
 
 
 def resolve_urdf(path: str) -> Path:
     """A URDF path from the configuration: absolute, or relative to the repository's ``urdf/`` folder."""
     p = Path(path)
-    for candidate in (p, URDF_DIR / p):
-        if candidate.is_file():
-            return candidate.resolve()
-    raise ConfigError(f"robot.urdf = {path!r}: no such file (looked at {p} and {URDF_DIR / p})")
+    if p.is_file():
+        return p.resolve()
+    try:
+        return resources.urdf_path(path).resolve()
+    except (FileNotFoundError, ValueError) as e:
+        raise ConfigError(f"robot.urdf = {path!r}: no such file (looked at {p} and {URDF_DIR / p}): {e}") from e
+
+
+class _JointLimitWarningFilter(logging.Filter):
+    """Drops Drake's warning that a continuous plant ignores URDF joint limits."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "does not handle joint limits for continuous models" not in record.getMessage()
+
+
+def quiet_joint_limit_warning() -> None:
+    """Filter Drake's warning (when a continuous plant is first used) that it ignores URDF joint limits.
+
+    We know: the limits document the real arm's range, and drake_vsadmit.metrics.joint_limit_margin_rad checks
+    every run against them.  That one message, and only it, is filtered, and only once a plant of ours is built
+    (importing the package leaves Drake's logger alone).
+    """
+    logger = logging.getLogger("drake")
+    if not any(isinstance(f, _JointLimitWarningFilter) for f in logger.filters):
+        logger.addFilter(_JointLimitWarningFilter())
 
 
 def add_arm(plant: MultibodyPlant, cfg: RobotConfig) -> ModelInstanceIndex:
     """Parse the arm's URDF into ``plant`` and weld its base frame to the world."""
+    quiet_joint_limit_warning()
     (instance,) = Parser(plant).AddModels(str(resolve_urdf(cfg.urdf)))
     for name in (cfg.base_frame, cfg.tool_tip_frame, cfg.camera_frame):
         if not plant.HasFrameNamed(name, instance):
@@ -138,19 +161,6 @@ def add_surface(plant: MultibodyPlant, cfg: SurfaceConfig, k_tool: float, d_tool
     world = plant.world_body()
     plant.RegisterCollisionGeometry(world, X_WB, box, "surface", props)
     plant.RegisterVisualGeometry(world, X_WB, box, "surface_visual", np.array([0.3, 0.6, 0.9, 0.6]))
-
-
-class _JointLimitWarningFilter(logging.Filter):
-    """Drops Drake's warning that a continuous plant ignores URDF joint limits."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return "does not handle joint limits for continuous models" not in record.getMessage()
-
-
-# Drake warns (when a continuous plant is first used) that it ignores URDF joint limits.  We know: the
-# limits document the real arm's range, and drake_vsadmit.metrics.joint_limit_margin_rad checks every
-# run against them.  That one message, and only it, is filtered.
-logging.getLogger("drake").addFilter(_JointLimitWarningFilter())
 
 
 def add_robot_and_surface(builder: DiagramBuilder, config: Config) -> RobotHandles:
@@ -253,6 +263,15 @@ class ArmModel:
         self.set_state(q, v)
         return self.plant.CalcBiasTerm(self.context) - self.plant.CalcGravityGeneralizedForces(self.context)
 
+    def task_geometry(self, q0: np.ndarray) -> tuple[np.ndarray, RigidTransform]:
+        """R_WT: the tool (contact-frame) orientation at q0, held along the task (paper-notes 13), and X_TC:
+        the camera pose in the tool frame, by this model's kinematics.  Leaves the model's state at (q0, 0)."""
+        q0 = np.asarray(q0, dtype=float)
+        self.set_state(q0, np.zeros(self.plant.num_velocities()))
+        X_WT = self.contact_frame.CalcPoseInWorld(self.context)
+        X_WC = self.camera_frame.CalcPoseInWorld(self.context)
+        return X_WT.rotation().matrix(), X_WT.inverse() @ X_WC
+
     def mass_matrix(self) -> np.ndarray:
         M = self.plant.CalcMassMatrix(self.context)
         if self.inertia_uncertainty != 0.0:
@@ -322,12 +341,4 @@ def intrinsics_of(config: Config) -> PinholeIntrinsics:
 def nominal_task_geometry(config: Config) -> tuple[np.ndarray, RigidTransform]:
     """R_WT: the tool orientation held along the task (that of q(0), paper-notes 13), and X_TC: the camera
     pose in the tool-tip frame, both from the arm model at q(0)."""
-    plant = MultibodyPlant(0.0)
-    add_arm(plant, config.robot)
-    plant.Finalize()
-    check_joint_count(plant, config.robot)
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, np.asarray(config.robot.q0_rad))
-    X_WT = plant.GetFrameByName(config.robot.tool_tip_frame).CalcPoseInWorld(ctx)
-    X_WC = plant.GetFrameByName(config.robot.camera_frame).CalcPoseInWorld(ctx)
-    return X_WT.rotation().matrix(), X_WT.inverse() @ X_WC
+    return ArmModel.from_config(config).task_geometry(config.robot.q0_rad)

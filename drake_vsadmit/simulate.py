@@ -9,8 +9,9 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.diagram import BuiltDiagram, build_diagram
+from drake_vsadmit.diagram import STATE_LOG, BuiltDiagram, build_diagram
 from drake_vsadmit.metrics import joint_limit_margin_rad
+from drake_vsadmit.signals import MISSING_FILL
 
 
 @dataclass
@@ -28,6 +29,19 @@ class SimulationResult:
     @property
     def realtime_factor(self) -> float:
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+    def run_statistics(self) -> dict[str, object]:
+        """What ``metrics.json`` reports of the run itself (beside the metrics of its time series)."""
+        sim = self.config.simulation.simulator
+        return {
+            "wall_time_s": self.wall_time_s,
+            "sim_time_s": self.sim_time_s,
+            "realtime_factor": self.realtime_factor,
+            "integrator": self.integrator,
+            "accuracy": sim.accuracy,
+            "steps": self.steps,
+            "joint_limit_margin_rad": self.stats["joint_limit_margin_rad"],
+        }
 
 
 def _set_initial_state(built: BuiltDiagram, context, config: Config) -> None:
@@ -47,7 +61,8 @@ def make_simulator(built: BuiltDiagram, config: Config) -> Simulator:
 
 
 def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
-    """Logged signals as arrays of shape (N, dim) with a shared time vector ``t`` (N,)."""
+    """Logged signals as arrays of shape (N, dim) with a shared time vector ``t`` (N,); the signals a controller
+    does not have are filled as drake_vsadmit.signals.MISSING_FILL says."""
     out: dict[str, np.ndarray] = {}
     n = built.robot.plant.num_positions()
     t = None
@@ -56,16 +71,14 @@ def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
         if t is None:
             t = log.sample_times().copy()
         data = log.data().T.copy()
-        if key == "state":
+        if key == STATE_LOG:
             out["q"], out["v"] = data[:, :n], data[:, n:]
         else:
             out[key] = data[:, 0] if data.shape[1] == 1 else data
     out["t"] = t
-    # Signals a controller does not have (see diagram.LOGGED_SIGNALS).
     m = out["s"].shape[1]
-    out.setdefault("xi", np.zeros((len(t), 2 * m)))
-    out.setdefault("k", np.full((len(t), m), np.nan))
-    out.setdefault("r", np.full((len(t), m), np.nan))
+    for key, (value, width) in MISSING_FILL.items():
+        out.setdefault(key, np.full((len(t), width * m), value))
     return out
 
 

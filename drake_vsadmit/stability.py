@@ -55,7 +55,6 @@ the last sample is dropped.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -63,6 +62,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_vsadmit.config import Config
+from drake_vsadmit.fileio import json_safe
 from drake_vsadmit.robot import ArmModel
 
 #: Controllers whose gains follow the leakage law (34) that the proof of Section 4.3 assumes.
@@ -285,25 +285,7 @@ class StabilityReport:
 
     def to_dict(self) -> dict:
         """JSON-safe: arrays become lists, non-finite floats (NaN, ±inf) become None."""
-        return _json_safe(self)
-
-
-def _json_safe(x: object) -> object:
-    if dataclasses.is_dataclass(x) and not isinstance(x, type):
-        return {f.name: _json_safe(getattr(x, f.name)) for f in dataclasses.fields(x)}
-    if isinstance(x, dict):
-        return {str(k): _json_safe(v) for k, v in x.items()}
-    if isinstance(x, np.ndarray):
-        return [_json_safe(v) for v in x.tolist()]
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    return x
+        return json_safe(self)
 
 
 def _max_or_nan(x: np.ndarray) -> float:
@@ -312,6 +294,230 @@ def _max_or_nan(x: np.ndarray) -> float:
 
 def _min_or_nan(x: np.ndarray) -> float:
     return float(np.min(x)) if x.size else math.nan
+
+
+#: The time series a stability check reads.
+REQUIRED_SIGNALS = ("t", "q", "v", "s", "Z", "r", "k", "tau_cmd", "tau_applied")
+
+
+def _check_inputs(ts: dict[str, np.ndarray], config: Config, stride: int, epsilon: float) -> None:
+    """Raise unless ``config`` is an LTASMC run, the options are valid and ``ts`` has every signal needed."""
+    if config.controller not in LEAKAGE_CONTROLLERS:
+        raise ValueError(
+            f"stability_report checks the LTASMC proof (leakage law (34)); controller {config.controller!r} "
+            f"is not one of {LEAKAGE_CONTROLLERS}"
+        )
+    if stride < 1:
+        raise ValueError(f"stride must be >= 1, got {stride}")
+    if not 0.0 < epsilon < 1.0:
+        raise ValueError(f"epsilon must be in (0, 1), got {epsilon}")
+    missing = [key for key in REQUIRED_SIGNALS if key not in ts]
+    if missing:
+        raise KeyError(f"the time series lacks {missing} (is this an LTASMC run with the current logger?)")
+
+
+@dataclass(frozen=True)
+class _Aligned:
+    """The signals of one run on a common grid of N samples, r shifted by ``lag`` samples (module docstring,
+    "Timing of the logs")."""
+
+    lag: int
+    t: np.ndarray
+    r: np.ndarray
+    k: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    s: np.ndarray
+    Z: np.ndarray
+    tau_cmd: np.ndarray
+    tau_applied: np.ndarray
+
+
+def _align(ts: dict[str, np.ndarray], r_lag_samples: int) -> _Aligned:
+    """Re-align the logged r with the other signals (r(t_j) = r_log[j + lag]); the last lag samples drop out."""
+    L = int(r_lag_samples)
+    N = len(ts["t"]) - L
+    if N < 3:
+        raise ValueError(f"need at least {3 + L} samples, got {len(ts['t'])}")
+    r = np.asarray(ts["r"], dtype=float)[L : L + N]
+    k = np.asarray(ts["k"], dtype=float)[:N]
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(k))):
+        raise ValueError("r or k is not finite (a controller without a sliding variable?)")
+    rest = {key: np.asarray(ts[key], dtype=float)[:N] for key in ("t", "q", "v", "s", "Z", "tau_cmd", "tau_applied")}
+    return _Aligned(lag=L, r=r, k=k, **rest)
+
+
+@dataclass(frozen=True)
+class _ModelAlongRun:
+    """The true arm model evaluated at the samples ``idx`` of the run (every stride-th and the last)."""
+
+    idx: np.ndarray
+    #: Smallest and largest nonzero eigenvalue of M̄, and the fraction ‖(I − U Uᵀ) r‖ / ‖r‖ of r outside
+    #: range(J_s), at each evaluated sample.
+    lam_min: np.ndarray
+    lam_max: np.ndarray
+    out_of_range: np.ndarray
+    #: J_s M⁻¹ (m × joints) at each evaluated sample.
+    G: np.ndarray
+
+    def nearest(self, n: int) -> np.ndarray:
+        """For each of the samples 0 … n − 1, the index (into ``idx``) of the nearest evaluated sample."""
+        j_all = np.arange(n)
+        last = len(self.idx) - 1
+        nearest = np.clip(np.searchsorted(self.idx, j_all), 0, last)
+        before = np.clip(nearest - 1, 0, last)
+        return np.where(np.abs(self.idx[before] - j_all) < np.abs(self.idx[nearest] - j_all), before, nearest)
+
+
+def _evaluate_model(model: ArmModel, run: _Aligned, stride: int) -> _ModelAlongRun:
+    """M̄'s spectrum on range(J_s), r's part outside it, and J_s M⁻¹ at every stride-th sample and the last."""
+    N = len(run.t)
+    idx = np.arange(0, N, stride)
+    if idx[-1] != N - 1:
+        idx = np.append(idx, N - 1)
+    n_eval = len(idx)
+    lam_min = np.empty(n_eval)
+    lam_max = np.empty(n_eval)
+    out_of_range = np.empty(n_eval)
+    G = np.empty((n_eval, run.r.shape[1], run.q.shape[1]))
+    for a, j in enumerate(idx):
+        fd = model.evaluate(run.q[j], run.v[j], run.s[j], run.Z[j])
+        eig, U = _mbar_range(fd.J_s, fd.M)
+        lam_min[a], lam_max[a] = eig[0], eig[-1]
+        nr = np.linalg.norm(run.r[j])
+        out_of_range[a] = np.linalg.norm(run.r[j] - U @ (U.T @ run.r[j])) / nr if nr > 0 else 0.0
+        G[a] = np.linalg.solve(fd.M, fd.J_s.T).T
+    return _ModelAlongRun(idx, lam_min, lam_max, out_of_range, G)
+
+
+@dataclass(frozen=True)
+class _SampleSets:
+    """The sets of samples the bound is checked on, as masks, and the known discontinuities inside the run."""
+
+    discontinuities: np.ndarray
+    in_window: np.ndarray
+    #: "run", "after_transient", "window" (each without the discontinuities' neighbourhoods) and
+    #: "near_discontinuities".
+    masks: dict[str, np.ndarray]
+
+
+def _sample_sets(
+    t: np.ndarray,
+    config: Config,
+    window: tuple[float, float],
+    after_transient_s: float,
+    discontinuities_s: Sequence[float] | None,
+    halfwidth_s: float,
+) -> _SampleSets:
+    """The sample sets; ``discontinuities_s`` defaults to the reference's switch times (hold end, force start)."""
+    if discontinuities_s is None:
+        tr = config.trajectory
+        discontinuities_s = sorted({float(tr.hold_end_s), float(tr.force_start_s)})
+    disc = np.asarray([d for d in discontinuities_s if t[0] <= d <= t[-1]], dtype=float)
+    near = np.zeros(len(t), dtype=bool)
+    for d in disc:
+        near |= np.abs(t - d) <= halfwidth_s
+    in_window = (t >= window[0]) & (t <= window[1])
+    masks = {
+        "run": ~near,
+        "after_transient": ~near & (t >= after_transient_s),
+        "window": ~near & in_window,
+        "near_discontinuities": near,
+    }
+    return _SampleSets(disc, in_window, masks)
+
+
+def _injected_disturbance_effect(run: _Aligned, config: Config, along: _ModelAlongRun) -> np.ndarray:
+    """|γ| = |J_s M⁻¹ τ_d| per sample and feature (N, m), with J_s M⁻¹ of the nearest evaluated sample."""
+    sat = config.saturation
+    tau_d = disturbance_torque(run.tau_cmd, run.tau_applied, sat.tau_min_Nm, sat.tau_max_Nm, sat.enabled)
+    return np.abs(np.einsum("nij,nj->ni", along.G[along.nearest(len(run.t))], tau_d))
+
+
+def _k_bar(
+    k_bar: np.ndarray | Sequence[float] | float | None, abs_gamma: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """k̄ (m,), the time each k̄_i was reached, and its source: the given k̄, else max_t |γ| over the run."""
+    m = abs_gamma.shape[1]
+    if k_bar is not None:
+        return np.broadcast_to(np.asarray(k_bar, dtype=float), (m,)).copy(), np.full(m, math.nan), "given"
+    kb = np.max(abs_gamma, axis=0)
+    t_kb = np.where(kb > 0, t[np.argmax(abs_gamma, axis=0)], math.nan)
+    return kb, np.asarray(t_kb, dtype=float), "injected_disturbance"
+
+
+def _window_max(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Column-wise max of x over the rows of ``mask`` (NaN if none)."""
+    return np.max(x[mask], axis=0) if mask.any() else np.full(x.shape[1], math.nan)
+
+
+def _residual_k_bar(run: _Aligned, phi: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """max over ``mask`` of |ṙ + K sgn r + Φ r| per feature: everything that drives r besides the law (NaN if
+    no sample of ``mask`` has a finite residual)."""
+    residual = np.abs(central_difference(run.t, run.r) + run.k * np.sign(run.r) + phi * run.r)
+    return _window_max(residual, mask & np.all(np.isfinite(residual), axis=1))
+
+
+def _bound_checks(
+    t: np.ndarray,
+    V: np.ndarray,
+    theta: np.ndarray | float,
+    zeta: float,
+    masks: dict[str, np.ndarray],
+    rtol: float,
+    n_worst: int,
+) -> dict[str, BoundCheck]:
+    """V̇ + ΘV ≤ ζ on each sample set, V̇ by central differences."""
+    V_dot = central_difference(t, V)
+    return {
+        name: check_bound(t, V, V_dot, theta, zeta, mask, name, rtol=rtol, n_worst=n_worst)
+        for name, mask in masks.items()
+    }
+
+
+def _residual_check(
+    run: _Aligned, k_bar_res: np.ndarray, theta_c: float, zeta_res: float, mask: np.ndarray, rtol: float, n_worst: int
+) -> BoundCheck:
+    """V̇ + Θ_c V ≤ ζ_res over ``mask`` (the window), with the residual k̄ in V and in ζ."""
+    V_res = lyapunov_function(run.r, run.k, k_bar_res)
+    V_dot = central_difference(run.t, V_res)
+    name = "window_residual_k_bar"
+    return check_bound(run.t, V_res, V_dot, theta_c, zeta_res, mask, name, rtol=rtol, n_worst=n_worst)
+
+
+def _window_bounds(
+    run: _Aligned,
+    along: _ModelAlongRun,
+    in_window: np.ndarray,
+    theta_eval: np.ndarray,
+    theta_c: float,
+    zeta: float,
+    zeta_res: float,
+    V: np.ndarray,
+    epsilon: float,
+) -> dict[str, float]:
+    """The ultimate bounds (40) and (49) over the window, beside what was observed there (fields of
+    :class:`StabilityReport`).  ``zeta_res``: ζ of the residual k̄ (NaN if there is none)."""
+    ew = in_window[along.idx]
+    theta_min_w = _min_or_nan(theta_eval[ew])
+    lam_theta_min_w = _min_or_nan((along.lam_min * theta_eval)[ew])
+    r_w = run.r[in_window]
+    return {
+        "lam_min_mbar_window": _min_or_nan(along.lam_min[ew]),
+        "lam_max_mbar_window": _max_or_nan(along.lam_max[ew]),
+        "lam_min_theta_min_window": lam_theta_min_w,
+        "V_bound_eq40": float(zeta / (theta_min_w * (1.0 - epsilon)) if theta_min_w > 0 else math.nan),
+        "V_bound_consistent": zeta / (theta_c * (1.0 - epsilon)),
+        "V_max_window": _max_or_nan(V[in_window]),
+        "r_bound_eq49": sliding_variable_bound(zeta, lam_theta_min_w, epsilon) if ew.any() else math.nan,
+        "r_bound_consistent": sliding_variable_bound(zeta, theta_c, epsilon),
+        "r_bound_consistent_residual": (
+            math.nan if math.isnan(zeta_res) else sliding_variable_bound(zeta_res, theta_c, epsilon)
+        ),
+        "max_abs_r_window": _max_or_nan(np.abs(r_w)),
+        "max_norm_r_window": _max_or_nan(np.linalg.norm(r_w, axis=1)),
+        "max_r_out_of_range_fraction_window": _max_or_nan(along.out_of_range[ew]),
+    }
 
 
 def stability_report(
@@ -338,152 +544,44 @@ def stability_report(
     ``trajectory.hold_end_s`` and ``trajectory.force_start_s``.  ``model``: an :class:`ArmModel` with the
     true inertia to reuse (default: built from ``config`` with inertia_uncertainty = 0).
     """
-    if config.controller not in LEAKAGE_CONTROLLERS:
-        raise ValueError(
-            f"stability_report checks the LTASMC proof (leakage law (34)); controller {config.controller!r} "
-            f"is not one of {LEAKAGE_CONTROLLERS}"
-        )
-    if stride < 1:
-        raise ValueError(f"stride must be >= 1, got {stride}")
-    if not 0.0 < epsilon < 1.0:
-        raise ValueError(f"epsilon must be in (0, 1), got {epsilon}")
-    missing = [key for key in ("t", "q", "v", "s", "Z", "r", "k", "tau_cmd", "tau_applied") if key not in ts]
-    if missing:
-        raise KeyError(f"the time series lacks {missing} (is this an LTASMC run with the current logger?)")
-    L = int(r_lag_samples)
-    N = len(ts["t"]) - L
-    if N < 3:
-        raise ValueError(f"need at least {3 + L} samples, got {len(ts['t'])}")
-    t = np.asarray(ts["t"], dtype=float)[:N]
-    r = np.asarray(ts["r"], dtype=float)[L : L + N]
-    k = np.asarray(ts["k"], dtype=float)[:N]
-    q, v, s, Z = (np.asarray(ts[key], dtype=float)[:N] for key in ("q", "v", "s", "Z"))
-    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(k))):
-        raise ValueError("r or k is not finite (a controller without a sliding variable?)")
+    _check_inputs(ts, config, stride, epsilon)
+    run = _align(ts, r_lag_samples)
     phi = np.asarray(config.ltasmc.phi, dtype=float)
     mu = np.asarray(config.ltasmc.mu, dtype=float)
-    m = r.shape[1]
-
-    # The true arm model, every stride-th sample (and the last).
     if model is None:
         model = ArmModel.from_config(config, inertia_uncertainty=0.0)
-    idx = np.arange(0, N, stride)
-    if idx[-1] != N - 1:
-        idx = np.append(idx, N - 1)
-    n_eval = len(idx)
-    lam_min = np.empty(n_eval)
-    lam_max = np.empty(n_eval)
-    out_of_range = np.empty(n_eval)
-    G = np.empty((n_eval, m, q.shape[1]))  # J_s M⁻¹
-    for a, j in enumerate(idx):
-        fd = model.evaluate(q[j], v[j], s[j], Z[j])
-        eig, U = _mbar_range(fd.J_s, fd.M)
-        lam_min[a], lam_max[a] = eig[0], eig[-1]
-        nr = np.linalg.norm(r[j])
-        out_of_range[a] = np.linalg.norm(r[j] - U @ (U.T @ r[j])) / nr if nr > 0 else 0.0
-        G[a] = np.linalg.solve(fd.M, fd.J_s.T).T
-
-    # Sample sets: neighbourhoods of known discontinuities, the window.
-    if discontinuities_s is None:
-        tr = config.trajectory
-        discontinuities_s = sorted({float(tr.hold_end_s), float(tr.force_start_s)})
-    disc = np.asarray([d for d in discontinuities_s if t[0] <= d <= t[-1]], dtype=float)
-    near = np.zeros(N, dtype=bool)
-    for d in disc:
-        near |= np.abs(t - d) <= discontinuity_halfwidth_s
-    in_window = (t >= window[0]) & (t <= window[1])
-    sets = {
-        "run": ~near,
-        "after_transient": ~near & (t >= after_transient_s),
-        "window": ~near & in_window,
-        "near_discontinuities": near,
-    }
-
-    # k̄ from the injected disturbance (J_s M⁻¹ of the nearest evaluated sample).
-    sat = config.saturation
-    tau_d = disturbance_torque(
-        np.asarray(ts["tau_cmd"])[:N], np.asarray(ts["tau_applied"])[:N], sat.tau_min_Nm, sat.tau_max_Nm,
-        sat.enabled,
-    )  # fmt: skip
-    j_all = np.arange(N)
-    nearest = np.clip(np.searchsorted(idx, j_all), 0, n_eval - 1)
-    before = np.clip(nearest - 1, 0, n_eval - 1)
-    nearest = np.where(np.abs(idx[before] - j_all) < np.abs(idx[nearest] - j_all), before, nearest)
-    abs_gamma = np.abs(np.einsum("nij,nj->ni", G[nearest], tau_d))
-    kb_injected = np.max(abs_gamma, axis=0)
-    kb_window = np.max(abs_gamma[in_window], axis=0) if in_window.any() else np.full(m, math.nan)
-    if k_bar is None:
-        kb = kb_injected
-        t_kb = np.where(kb > 0, t[np.argmax(abs_gamma, axis=0)], math.nan)
-        source = "injected_disturbance"
-    else:
-        kb = np.broadcast_to(np.asarray(k_bar, dtype=float), (m,)).copy()
-        t_kb = np.full(m, math.nan)
-        source = "given"
+    along = _evaluate_model(model, run, stride)
+    sets = _sample_sets(run.t, config, window, after_transient_s, discontinuities_s, discontinuity_halfwidth_s)
+    abs_gamma = _injected_disturbance_effect(run, config, along)
+    kb, t_kb, source = _k_bar(k_bar, abs_gamma, run.t)
     zeta = zeta_of(kb, mu)
-
-    # The residual of the closed-loop law, ṙ + K sgn r + Φ r: everything that drives r besides the law.
-    residual = np.abs(central_difference(t, r) + k * np.sign(r) + phi * r)
-    res_w = sets["window"] & np.all(np.isfinite(residual), axis=1)
-    kb_res = np.max(residual[res_w], axis=0) if res_w.any() else np.full(m, math.nan)
+    kb_res = _residual_k_bar(run, phi, sets.masks["window"])
     zeta_res = zeta_of(kb_res, mu)
-
-    # V, V̇, Θ on the sample grid.
-    V = lyapunov_function(r, k, kb)
-    V_dot = central_difference(t, V)
-    th_eval = theta_paper(phi, mu, lam_max)
-    th = np.interp(t, t[idx], th_eval)
-    th_c = theta_consistent(phi, mu)
-    checks = {
-        name: check_bound(t, V, V_dot, th, zeta, mask, name, rtol=rtol, n_worst=n_worst) for name, mask in sets.items()
-    }
-    checks_c = {
-        name: check_bound(t, V, V_dot, th_c, zeta, mask, name, rtol=rtol, n_worst=n_worst)
-        for name, mask in sets.items()
-    }
-    V_res = lyapunov_function(r, k, kb_res)
-    check_res = check_bound(
-        t, V_res, central_difference(t, V_res), th_c, zeta_res, sets["window"], "window_residual_k_bar",
-        rtol=rtol, n_worst=n_worst,
-    )  # fmt: skip
-
-    # Ultimate bounds (40), (49) over the window.
-    ew = in_window[idx]
-    theta_min_w = _min_or_nan(th_eval[ew])
-    lam_theta_min_w = _min_or_nan((lam_min * th_eval)[ew])
-    V_bound = zeta / (theta_min_w * (1.0 - epsilon)) if theta_min_w > 0 else math.nan
-    r_w = r[in_window]
+    # V and Θ on the sample grid: Θ(t) interpolated between the evaluated samples; Θ_c is constant.
+    V = lyapunov_function(run.r, run.k, kb)
+    theta_eval = theta_paper(phi, mu, along.lam_max)
+    theta = np.interp(run.t, run.t[along.idx], theta_eval)
+    theta_c = theta_consistent(phi, mu)
     return StabilityReport(
         window_s=(float(window[0]), float(window[1])),
         stride=int(stride),
-        n_model_evaluations=int(n_eval),
+        n_model_evaluations=len(along.idx),
         epsilon=float(epsilon),
-        r_lag_samples=L,
+        r_lag_samples=run.lag,
         k_bar=kb,
         k_bar_source=source,
-        t_k_bar_s=np.asarray(t_kb, dtype=float),
+        t_k_bar_s=t_kb,
         zeta=zeta,
-        k_bar_injected_window=kb_window,
+        k_bar_injected_window=_window_max(abs_gamma, sets.in_window),
         k_bar_residual_window=kb_res,
         zeta_residual_window=zeta_res,
-        theta_paper_min=float(np.min(th_eval)),
-        theta_paper_max=float(np.max(th_eval)),
-        theta_consistent=th_c,
-        lam_min_mbar_window=_min_or_nan(lam_min[ew]),
-        lam_max_mbar_window=_max_or_nan(lam_max[ew]),
-        lam_min_theta_min_window=lam_theta_min_w,
-        V_bound_eq40=float(V_bound),
-        V_bound_consistent=zeta / (th_c * (1.0 - epsilon)),
-        V_max_window=_max_or_nan(V[in_window]),
-        r_bound_eq49=sliding_variable_bound(zeta, lam_theta_min_w, epsilon) if ew.any() else math.nan,
-        r_bound_consistent=sliding_variable_bound(zeta, th_c, epsilon),
-        r_bound_consistent_residual=sliding_variable_bound(zeta_res, th_c, epsilon) if res_w.any() else math.nan,
-        max_abs_r_window=_max_or_nan(np.abs(r_w)),
-        max_norm_r_window=_max_or_nan(np.linalg.norm(r_w, axis=1)),
-        max_r_out_of_range_fraction_window=_max_or_nan(out_of_range[ew]),
-        discontinuities_s=disc,
+        theta_paper_min=float(np.min(theta_eval)),
+        theta_paper_max=float(np.max(theta_eval)),
+        theta_consistent=theta_c,
+        **_window_bounds(run, along, sets.in_window, theta_eval, theta_c, zeta, zeta_res, V, epsilon),
+        discontinuities_s=sets.discontinuities,
         discontinuity_halfwidth_s=float(discontinuity_halfwidth_s),
-        checks=checks,
-        checks_consistent=checks_c,
-        check_residual_window=check_res,
+        checks=_bound_checks(run.t, V, theta, zeta, sets.masks, rtol, n_worst),
+        checks_consistent=_bound_checks(run.t, V, theta_c, zeta, sets.masks, rtol, n_worst),
+        check_residual_window=_residual_check(run, kb_res, theta_c, zeta_res, sets.masks["window"], rtol, n_worst),
     )

@@ -8,9 +8,9 @@ import re
 import numpy as np
 import pytest
 
-from drake_vsadmit.cli import run_case
 from drake_vsadmit.config import case_path, load_config, replace
 from drake_vsadmit.replay import PREFIX, frame_indices, frustum_segments, recording_times, write_replay
+from drake_vsadmit.runs import run_case
 
 DURATION_S = 0.3
 FPS = 30.0

@@ -3,8 +3,9 @@
 ``urdf/arm7_variant.urdf`` is the SD7/700-class arm with an extra forearm roll (7 joints, every name
 changed).  At its q0 (extra joint at 0) its tool tip and camera are where the SD7's are at the SD7's q(0), so
 the paper's task applies unchanged.  (a) ``build_diagram`` + ``run_simulation`` with only the robot fields of
-the configuration changed; (b) the blocks wired by hand around the 7-DOF plant, without ``build_diagram``:
-``wire_vision_admittance_control`` below is the code shown in docs/usage.md (checked verbatim).
+the configuration changed; (b) the blocks added around a 7-DOF plant built by hand, without ``build_diagram``,
+by the package's one wiring helper ``AddVisionAdmittanceControl``: ``add_variant_control`` below is the code
+shown in docs/usage.md (checked verbatim).
 
 A redundant arm has a feature Jacobian J_s = L_s J_C (8 x 7) of rank 6 (the camera twist has 6 components),
 so J_sᵀJ_s is singular: the controller's J_s⁺ must be the minimum-norm least-squares solution.
@@ -21,24 +22,24 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, ContactModel, MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, ModelInstanceIndex
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_vsadmit.config import CONTROLLERS, CameraConfig, Config, SurfaceConfig, TrajectoryConfig, replace
+from drake_vsadmit.config import CONTROLLERS, Config, SurfaceConfig, replace
+from drake_vsadmit.control import AddVisionAdmittanceControl, VisionAdmittanceControl
 from drake_vsadmit.diagram import build_diagram
 from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera, project
 from drake_vsadmit.metrics import POSITION_TOLERANCE_M
-from drake_vsadmit.robot import URDF_DIR, ArmModel, add_robot_and_surface, add_surface, nominal_task_geometry
-from drake_vsadmit.simulate import run_simulation
-from drake_vsadmit.systems import (
-    LTASMC,
-    AuxiliaryDynamics,
-    CameraFeatureSensor,
-    DesiredTrajectory,
-    ForceSensor,
-    TorqueSaturation,
-    VisionAdmittanceReference,
+from drake_vsadmit.robot import (
+    URDF_DIR,
+    ArmModel,
+    add_robot_and_surface,
+    add_surface,
+    intrinsics_of,
+    nominal_task_geometry,
 )
+from drake_vsadmit.simulate import run_simulation
+from drake_vsadmit.systems import DesiredTrajectory
 from drake_vsadmit.systems.camera_feature_sensor import FeatureVisibilityError
 from drake_vsadmit.systems.ltasmc import computed_torque
 
@@ -317,88 +318,41 @@ def make_controller_plant(urdf: str, base_frame: str) -> MultibodyPlant:
     return plant
 
 
-def wire_vision_admittance_control(
+def add_variant_control(
     builder: DiagramBuilder,
     plant: MultibodyPlant,
     arm: ModelInstanceIndex,
     controller_plant: MultibodyPlant,
     q0: np.ndarray,
-    camera_frame: str,
-    contact_frame: str,
-    force_sensor_joint: str,
-    tau_limit_Nm: float = np.inf,
-    T: float = 1e-3,
-) -> dict[str, LeafSystem]:
-    """Sensors, reference generator, LTASMC with its auxiliary dynamics and the saturation, around any arm."""
+    tau_limit_Nm: float | None = None,
+    camera_frame: str = "eye_cam",
+) -> VisionAdmittanceControl:
+    """The paper's control (LTASMC with the ADM, the package's defaults) around the 7-DOF arm."""
     n = plant.num_velocities(arm)
-    intrinsics = PinholeIntrinsics(focal_length_px=1000.0, cx_px=512.0, cy_px=512.0, width_px=1024, height_px=1024)
-    p_WA = np.array(CameraConfig().features_W_m)  # the 4 world points, N x 3 [m]
-    m = 2 * len(p_WA)  # 8 feature coordinates (u, v per point)
-    n_W = np.array([0.0, 0.0, 1.0])  # the plane's normal in world
-
-    # The task geometry at q0: the tool orientation R_WT held along the task, the camera pose X_TC in the
-    # contact frame T (what robot.nominal_task_geometry(config) returns for a Config).
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, arm, q0)
-    camera = plant.GetFrameByName(camera_frame, arm)
-    X_WT = plant.GetFrameByName(contact_frame, arm).CalcPoseInWorld(context)
-    R_WT, X_TC = X_WT.rotation().matrix(), X_WT.inverse() @ camera.CalcPoseInWorld(context)
-
-    desired = builder.AddSystem(DesiredTrajectory(TrajectoryConfig(), R_WT, X_TC, p_WA, intrinsics))
-    sensor = builder.AddSystem(
-        CameraFeatureSensor(int(camera.body().index()), camera.GetFixedPoseInBodyFrame(), p_WA, intrinsics, T)
+    limit = 8.0 if tau_limit_Nm is None else tau_limit_Nm
+    # The configuration's per-joint lists have this arm's length; the robot's own fields are not used here
+    # (the plant and frames are given), except q0, whose tool orientation the task holds.
+    config = replace(
+        Config(),
+        **{
+            "robot.q0_rad": list(q0),
+            "robot.v0_rad_per_s": [0.0] * n,
+            "saturation.enabled": tau_limit_Nm is not None,
+            "saturation.tau_max_Nm": [limit] * n,
+            "saturation.tau_min_Nm": [-limit] * n,
+        },
     )
-    weld = plant.GetJointByName(force_sensor_joint, arm)
-    tool = weld.child_body()
-    force = builder.AddSystem(
-        ForceSensor(int(weld.index()), int(tool.index()), tool.default_mass(), tool.default_com(), n_W, T)
+    model = ArmModel(controller_plant, camera_frame, "ee_tip", intrinsics_of(config))
+    return AddVisionAdmittanceControl(
+        builder,
+        plant=plant,
+        arm=arm,
+        camera_frame=plant.GetFrameByName(camera_frame, arm),
+        tool_frame=plant.GetFrameByName("ee_tip", arm),
+        force_sensor_joint=plant.GetJointByName("wrist_ft_weld", arm),
+        controller_model=model,
+        config=config,
     )
-    reference = builder.AddSystem(
-        VisionAdmittanceReference(
-            stiffness_N_per_m=50.0,  # K_a = K_e / rho = 1e4 / 200
-            damping_N_s_per_m=10.0,
-            inertia_kg=0.1,
-            k_p=0.02,
-            k_j=0.08,
-            R_WT=R_WT,
-            X_TC=X_TC,
-            p_WA=p_WA,
-            intrinsics=intrinsics,
-            n_W=n_W,
-            period_s=T,
-        )
-    )
-    model = ArmModel(controller_plant, camera_frame, contact_frame, intrinsics)
-    h1, h2 = np.full(m, 13.0), np.full(m, 50.0)
-    controller = builder.AddSystem(
-        LTASMC(model, np.full(m, 5.0), np.full(m, 10.0), np.full(m, 200.0), np.zeros(m), h1, h2, n_W=n_W, period_s=T)
-    )
-    adm = builder.AddSystem(AuxiliaryDynamics(h1, h2, num_joints=n, period_s=T))
-    saturation = builder.AddSystem(TorqueSaturation(np.full(n, -tau_limit_Nm), np.full(n, tau_limit_Nm), period_s=T))
-
-    connect = builder.Connect
-    connect(plant.get_body_poses_output_port(), sensor.GetInputPort("body_poses"))
-    connect(plant.get_reaction_forces_output_port(), force.GetInputPort("reaction_forces"))
-    connect(plant.get_body_poses_output_port(), force.GetInputPort("body_poses"))
-    connect(plant.get_body_spatial_velocities_output_port(), force.GetInputPort("body_spatial_velocities"))
-    connect(plant.get_body_spatial_accelerations_output_port(), force.GetInputPort("body_spatial_accelerations"))
-    for name in ("p_d", "p_d_dot", "p_d_ddot", "F_d"):
-        connect(desired.GetOutputPort(name), reference.GetInputPort(name))
-    connect(force.GetOutputPort("F_meas"), reference.GetInputPort("F_meas"))
-    connect(plant.get_state_output_port(arm), controller.GetInputPort("state"))
-    for name in ("s", "Z"):
-        connect(sensor.GetOutputPort(name), controller.GetInputPort(name))
-    for name in ("s_r", "s_r_dot", "s_r_ddot"):
-        connect(reference.GetOutputPort(name), controller.GetInputPort(name))
-    for name in ("xi1", "xi2", "xi1_dot"):
-        connect(adm.GetOutputPort(name), controller.GetInputPort(name))
-    connect(force.GetOutputPort("F_meas"), controller.GetInputPort("F_meas"))
-    connect(controller.GetOutputPort("tau"), saturation.GetInputPort("tau"))
-    connect(saturation.GetOutputPort("tau_applied"), plant.get_actuation_input_port(arm))
-    connect(saturation.GetOutputPort("delta_tau"), adm.GetInputPort("delta_tau"))
-    connect(controller.GetOutputPort("feature_accel_map"), adm.GetInputPort("feature_accel_map"))
-    return dict(desired=desired, sensor=sensor, force=force, reference=reference, controller=controller,
-                adm=adm, saturation=saturation)  # fmt: skip
 
 
 def min_feature_margin_px(desired: DesiredTrajectory, intrinsics: PinholeIntrinsics, t_end_s: float) -> float:
@@ -412,28 +366,26 @@ def min_feature_margin_px(desired: DesiredTrajectory, intrinsics: PinholeIntrins
     return float(min(margins))
 
 
-def _hand_wired(tau_limit_Nm: float = np.inf, camera_frame: str = "eye_cam"):
+def _hand_wired(tau_limit_Nm: float | None = None, camera_frame: str = "eye_cam"):
     urdf = str(URDF_DIR / URDF_7)
     builder = DiagramBuilder()
     plant, arm = make_world(builder, urdf, "root")
     controller_plant = make_controller_plant(urdf, "root")
     q0 = np.asarray(Q0_7)
-    blocks = wire_vision_admittance_control(
-        builder, plant, arm, controller_plant, q0, camera_frame, "ee_tip", "wrist_ft_weld", tau_limit_Nm
-    )
+    control = add_variant_control(builder, plant, arm, controller_plant, q0, tau_limit_Nm, camera_frame)
     T = 1e-3
-    logs = {name: LogVectorOutput(blocks["controller"].GetOutputPort(name), builder, T) for name in ("r", "tau")}
-    logs["xi"] = LogVectorOutput(blocks["adm"].GetOutputPort("xi"), builder, T)
-    logs["tau_applied"] = LogVectorOutput(blocks["saturation"].GetOutputPort("tau_applied"), builder, T)
+    logs = {name: LogVectorOutput(control.controller.GetOutputPort(name), builder, T) for name in ("r", "tau")}
+    logs["xi"] = LogVectorOutput(control.auxiliary_dynamics.GetOutputPort("xi"), builder, T)
+    logs["tau_applied"] = LogVectorOutput(control.tau_applied_output_port(), builder, T)
     logs["state"] = LogVectorOutput(plant.get_state_output_port(arm), builder, T)
-    logs["p_d"] = LogVectorOutput(blocks["desired"].GetOutputPort("p_d"), builder, T)
+    logs["p_d"] = LogVectorOutput(control.desired_trajectory.GetOutputPort("p_d"), builder, T)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     plant.SetPositions(plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()), arm, q0)
-    return simulator, plant, {k: v.FindLog(simulator.get_context()) for k, v in logs.items()}, blocks
+    return simulator, plant, {k: v.FindLog(simulator.get_context()) for k, v in logs.items()}, control
 
 
-def _run_hand_wired(tau_limit_Nm: float):
+def _run_hand_wired(tau_limit_Nm: float | None):
     simulator, plant, logs, _ = _hand_wired(tau_limit_Nm)
     simulator.Initialize()
     simulator.AdvanceTo(HAND_WIRED_S)
@@ -464,7 +416,7 @@ def _r_decays(ts, factor):
 
 def test_hand_wired_loop_equals_build_diagram(approach_7):
     """Without saturation: the r of the hand-wired 7-DOF loop decays, and equals build_diagram's run."""
-    ts = _run_hand_wired(np.inf)
+    ts = _run_hand_wired(None)
     assert np.all(np.isfinite(ts["tau"])) and ts["tau"].shape[1] == 7
     _r_decays(ts, factor=2e-2)
     np.testing.assert_array_equal(ts["xi"], 0.0)  # nothing saturates, ξ stays 0
@@ -499,7 +451,7 @@ def test_camera_looking_away_stops_at_initialization():
 def test_usage_doc_shows_the_wiring_code():
     """docs/usage.md shows the helpers of this file verbatim (the doc's code is what these tests run)."""
     doc = USAGE_MD.read_text()
-    for function in (make_world, make_controller_plant, wire_vision_admittance_control, min_feature_margin_px):
+    for function in (make_world, make_controller_plant, add_variant_control, min_feature_margin_px):
         source = inspect.getsource(function)
         assert source in doc, f"docs/usage.md is out of sync with tests/test_reuse.py::{function.__name__}"
 
@@ -519,7 +471,7 @@ def test_nominal_geometry_by_hand_equals_the_package_helper():
 
 def test_features_stay_in_view_along_the_whole_task():
     """The desired features keep at least 200 px from the border over the 20 s task (the SD7's margin)."""
-    desired = _hand_wired()[3]["desired"]
+    desired = _hand_wired()[3].desired_trajectory
     intrinsics = PinholeIntrinsics(focal_length_px=1000.0, cx_px=512.0, cy_px=512.0, width_px=1024, height_px=1024)
     assert min_feature_margin_px(desired, intrinsics, Config().simulation.duration_s) > 200.0
 

@@ -10,6 +10,11 @@ from drake_vsadmit.config import Config
 from drake_vsadmit.simulate import run_simulation
 from drake_vsadmit.stability import (
     StabilityReport,
+    _align,
+    _k_bar,
+    _ModelAlongRun,
+    _residual_k_bar,
+    _sample_sets,
     central_difference,
     check_bound,
     disturbance_torque,
@@ -139,6 +144,76 @@ def test_violation_is_detected_on_growing_synthetic_run():
     early = t < 0.1
     assert check_bound(t, V, V_dot, 2 * PHI, 0.0, mask=early).n_samples == np.count_nonzero(early[1:-1])
     assert check_bound(t, V, V_dot, 2 * PHI, zeta=1e9).fraction_holds == 1.0
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The parts of stability_report
+
+
+def _tiny_series(n=6, m=2):
+    ts = {key: np.zeros((n, 3)) for key in ("q", "v", "s", "Z", "tau_cmd", "tau_applied")}
+    ts.update(t=np.arange(n) * 1e-3, r=np.arange(n * m, dtype=float).reshape(n, m), k=np.ones((n, m)))
+    return ts
+
+
+def test_align_shifts_r_by_the_lag():
+    ts = _tiny_series()
+    run = _align(ts, 1)
+    assert run.lag == 1 and len(run.t) == 5 and run.q.shape == (5, 3)
+    np.testing.assert_array_equal(run.r, ts["r"][1:])  # r(t_j) = r_log[j + 1]
+    np.testing.assert_array_equal(run.k, ts["k"][:5])
+    np.testing.assert_array_equal(_align(ts, 0).r, ts["r"])
+    with pytest.raises(ValueError, match="at least 4 samples"):
+        _align({key: v[:3] for key, v in ts.items()}, 1)
+    ts["k"][2, 0] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        _align(ts, 1)
+
+
+def test_nearest_evaluated_sample():
+    along = _ModelAlongRun(np.array([0, 5, 10, 12]), *(np.zeros(4),) * 3, np.zeros((4, 1, 1)))
+    # ties (sample 11, between 10 and 12) go to the later evaluation
+    np.testing.assert_array_equal(along.nearest(13), [0, 0, 0, 1, 1, 1, 1, 1, 2, 2, 2, 3, 3])
+
+
+def test_sample_sets_leave_out_the_discontinuities():
+    t = np.round(np.arange(0.0, 1.0005, 0.001), 6)
+    sets = _sample_sets(t, Config(), (0.4, 0.8), 0.7, [0.5, 2.0], 0.0025)
+    np.testing.assert_array_equal(sets.discontinuities, [0.5])  # 2.0 is after the run
+    near = sets.masks["near_discontinuities"]
+    assert np.count_nonzero(near) == 5 and np.all(np.abs(t[near] - 0.5) <= 0.0025)
+    assert not np.any(sets.masks["run"] & near) and np.count_nonzero(sets.masks["run"]) == len(t) - 5
+    assert np.count_nonzero(sets.in_window) == 401 and np.count_nonzero(sets.masks["window"]) == 396
+    assert t[sets.masks["after_transient"]].min() == pytest.approx(0.7)
+    default = _sample_sets(t, Config(), (0.4, 0.8), 0.7, None, 0.0025)  # switch times at 3 s: after the run
+    assert len(default.discontinuities) == 0 and not default.masks["near_discontinuities"].any()
+
+
+def test_k_bar_given_or_from_the_injected_disturbance():
+    abs_gamma, t = np.array([[0.0, 1.0], [0.0, 3.0], [0.0, 2.0]]), np.array([0.0, 0.1, 0.2])
+    kb, t_kb, source = _k_bar(None, abs_gamma, t)
+    assert source == "injected_disturbance"
+    np.testing.assert_array_equal(kb, [0.0, 3.0])
+    assert math.isnan(t_kb[0]) and t_kb[1] == 0.1  # γ_0 ≡ 0 was never reached
+    kb, t_kb, source = _k_bar(2.0, abs_gamma, t)
+    assert source == "given" and np.all(kb == 2.0) and np.all(np.isnan(t_kb))
+
+
+def test_residual_k_bar_of_a_linear_r():
+    """r = a + b t: central differences are exact, so the residual is |b + k sgn r + φ r| at the inner samples."""
+    ts = _tiny_series(n=50)
+    ts["t"] = np.linspace(0.0, 1.0, 50)
+    a, b = np.array([-0.3, 2.0]), np.array([1.0, -4.0])
+    ts["r"] = a + np.outer(ts["t"], b)
+    ts["k"] = np.full((50, 2), 0.5)
+    run, phi = _align(ts, 0), np.array([10.0, 20.0])
+    mask = (run.t > 0.2) & (run.t < 0.6)
+    expected = np.max(np.abs(b + run.k * np.sign(run.r) + phi * run.r)[mask], axis=0)
+    np.testing.assert_allclose(_residual_k_bar(run, phi, mask), expected, rtol=1e-12)
+    assert np.all(np.isnan(_residual_k_bar(run, phi, np.zeros(50, dtype=bool))))
+    only_ends = np.zeros(50, dtype=bool)
+    only_ends[[0, -1]] = True  # no central difference there
+    assert np.all(np.isnan(_residual_k_bar(run, phi, only_ends)))
 
 
 # ----------------------------------------------------------------------------------------------------------

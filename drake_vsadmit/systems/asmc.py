@@ -38,21 +38,21 @@ class ASMC(LTASMC):
     sliding variable, auxiliary dynamics and computed-torque form; ports and units as :class:`LTASMC`).
     Read literally it is a static gain; the conventional adaptive law of the paper's reference is
     k̇_i = a_i |r_i| (paper-notes 8).  ``law="integral"`` (default) integrates it exactly over a tick,
-    ``law="static"`` is the literal k = a |r|.
+    ``law="static"`` is the literal k = a |r|.  ``h1 = h2 = None``: no auxiliary dynamics, no ξ ports.
     """
 
     def __init__(
         self,
+        *,
         model: ArmModel,
-        lam: np.ndarray,
+        lambda_: np.ndarray,
         phi: np.ndarray,
         a: np.ndarray,
         k0: np.ndarray,
-        h1: np.ndarray,
-        h2: np.ndarray,
+        h1: np.ndarray | None = None,
+        h2: np.ndarray | None = None,
         n_W: np.ndarray = (0.0, 0.0, 1.0),
         period_s: float = 1e-3,
-        use_auxiliary_dynamics: bool = True,
         law: str = "integral",
     ):
         if law not in ASMC_LAWS:
@@ -60,17 +60,16 @@ class ASMC(LTASMC):
         a = np.asarray(a, dtype=float)
         if np.any(a < 0):
             raise ValueError(f"ASMC: a must be >= 0, got {a}")
+        # μ is not used by these laws; the ADM is switched by h1, h2 as in LTASMC.
         super().__init__(
-            model,
-            lam,
-            phi,
-            np.ones(len(a)),  # μ is not used by these laws
-            k0,
-            h1,
-            h2,
+            model=model,
+            lambda_=lambda_,
+            phi=phi,
+            k0=k0,
+            h1=h1,
+            h2=h2,
             n_W=n_W,
             period_s=period_s,
-            use_auxiliary_dynamics=use_auxiliary_dynamics,
             adaptive_law=law,
             a=a,
         )

@@ -61,7 +61,7 @@ class AuxiliaryDynamics(LeafSystem):
     ξ̇′₁ = -Ĥ₁ ξ′₁ + ξ′₂ (eq. 27).  With Δτ ≡ 0 and ξ(0) = 0, ξ stays 0.
     """
 
-    def __init__(self, h1: np.ndarray, h2: np.ndarray, num_joints: int, period_s: float = 1e-3):
+    def __init__(self, *, h1: np.ndarray, h2: np.ndarray, num_joints: int, period_s: float = 1e-3):
         super().__init__()
         self._h1 = np.asarray(h1, dtype=float)
         self._h2 = np.asarray(h2, dtype=float)

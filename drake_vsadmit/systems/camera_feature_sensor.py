@@ -41,6 +41,7 @@ class CameraFeatureSensor(LeafSystem):
 
     def __init__(
         self,
+        *,
         body_index: int,
         X_BC: RigidTransform,
         p_WA: np.ndarray,

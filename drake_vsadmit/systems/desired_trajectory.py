@@ -43,6 +43,7 @@ class DesiredTrajectory(LeafSystem):
 
     def __init__(
         self,
+        *,
         cfg: TrajectoryConfig,
         R_WT: np.ndarray,
         X_TC: RigidTransform,

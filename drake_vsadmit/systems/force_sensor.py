@@ -37,6 +37,7 @@ class ForceSensor(LeafSystem):
 
     def __init__(
         self,
+        *,
         joint_index: int,
         tool_body_index: int,
         tool_mass_kg: float,
@@ -62,11 +63,14 @@ class ForceSensor(LeafSystem):
         self._period = float(period_s)
         self._sigma = float(noise_std_N)
         self._noise = SeededNoise(seed, FORCE_STREAM, 1)
-        self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
-        self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
-        self.DeclareAbstractInputPort("body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
-        self.DeclareAbstractInputPort("body_spatial_accelerations", AbstractValue.Make([SpatialAcceleration()]))
-        self._ports = [self.get_input_port(i) for i in range(4)]
+        self._reaction_port = self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
+        self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self._velocities_port = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()])
+        )
+        self._accelerations_port = self.DeclareAbstractInputPort(
+            "body_spatial_accelerations", AbstractValue.Make([SpatialAcceleration()])
+        )
         self._meas = self.DeclareDiscreteState(1)
         self._true = self.DeclareDiscreteState(1)
         self.DeclareStateOutputPort("F_meas", self._meas)
@@ -76,10 +80,10 @@ class ForceSensor(LeafSystem):
 
     def normal_force(self, context: Context) -> float:
         """F_n [N] at the context's time, noise-free (the payload-compensated reaction along n)."""
-        F_TJc_Jc = self._ports[0].Eval(context)[self._joint]
-        X_WT = self._ports[1].Eval(context)[self._body]
-        V_WT = self._ports[2].Eval(context)[self._body]
-        A_WT = self._ports[3].Eval(context)[self._body]
+        F_TJc_Jc = self._reaction_port.Eval(context)[self._joint]
+        X_WT = self._poses_port.Eval(context)[self._body]
+        V_WT = self._velocities_port.Eval(context)[self._body]
+        A_WT = self._accelerations_port.Eval(context)[self._body]
         # The weld's child frame Jc coincides with the tool body frame T for URDF fixed joints; the force
         # part of a spatial force is the same at every point, only its frame matters.
         f_reaction_W = X_WT.rotation().matrix() @ F_TJc_Jc.translational()

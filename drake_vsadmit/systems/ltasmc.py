@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
+from drake_vsadmit.control_law import ControlOutput, feature_space_pinv_solve
 from drake_vsadmit.robot import ArmModel, FeatureDynamics
 
 ADAPTIVE_LAWS = ("leakage", "integral", "static")
@@ -33,19 +34,6 @@ def feature_acceleration_command(
 ) -> np.ndarray:
     """v = s̈_r - Ĥ₁ ξ̇′₁ - Ĥ₂ ξ′₂ - Λ ė_c - K sgn(r) - Φ r (px/s²): (32)-(33) divided by M̄."""
     return s_r_ddot - h1 * xi1_dot - h2 * xi2 - lam * e_c_dot - k * np.sign(r) - phi * r
-
-
-def feature_space_pinv_solve(J_s: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """J_s⁺ b for the feature Jacobian J_s (m x n).
-
-    J_s = L_s J_C has rank at most 6 (L_s is m x 6), so for n <= 6 joints it has full column rank away
-    from singularities and J_s⁺ b is the least-squares solution of the normal equations (a small solve, not
-    an SVD).  For a redundant arm (n > 6) J_sᵀJ_s is singular and J_s⁺ b is the minimum-norm least-squares
-    solution (no null-space damping: self-motion is left to the arm's own dynamics).
-    """
-    if J_s.shape[1] <= 6:
-        return np.linalg.solve(J_s.T @ J_s, J_s.T @ b)
-    return np.linalg.lstsq(J_s, b, rcond=1e-10)[0]
 
 
 def computed_torque(fd: FeatureDynamics, v_cmd: np.ndarray, F_n: float, n_W: np.ndarray) -> np.ndarray:
@@ -115,55 +103,68 @@ class LTASMC(LeafSystem):
     the same tick, for the auxiliary dynamics' Δr = J_s M̂⁻¹ Δτ (eq. 23, paper-notes 2).  ``r``, ``k``,
     ``e_c`` are for logs.  At initialization τ = C q̇ - g (gravity compensation) and k = k0 (the sensors
     sample at initialization too, simultaneously); the periodic update at t = 0 then computes the first
-    full control from those samples.  ``use_auxiliary_dynamics=False`` treats ξ as 0 (the
-    "without ADM" controller of Case 2).  ``adaptive_law`` selects (34) ("leakage", this controller) or
-    the conventional laws of the ASMC baseline (eq. 55, paper-notes 8).
+    full control from those samples.
+
+    The auxiliary dynamic model is switched by its rates alone: with ``h1``, ``h2`` given the controller
+    has the ports ``xi1``, ``xi2``, ``xi1_dot`` (the diagram above); with ``h1 = h2 = None`` it has none of
+    them and ξ ≡ 0 (the "without ADM" controller of Case 2).  ``adaptive_law`` selects (34) ("leakage",
+    this controller) or the conventional laws of the ASMC baseline (eq. 55, paper-notes 8), whose gains
+    ``a`` replace μ.
     """
 
     def __init__(
         self,
+        *,
         model: ArmModel,
-        lam: np.ndarray,
+        lambda_: np.ndarray,
         phi: np.ndarray,
-        mu: np.ndarray,
         k0: np.ndarray,
-        h1: np.ndarray,
-        h2: np.ndarray,
+        mu: np.ndarray | None = None,
+        h1: np.ndarray | None = None,
+        h2: np.ndarray | None = None,
         n_W: np.ndarray = (0.0, 0.0, 1.0),
         period_s: float = 1e-3,
-        use_auxiliary_dynamics: bool = True,
         adaptive_law: str = "leakage",
         a: np.ndarray | None = None,
     ):
         super().__init__()
         self._model = model
-        self._lam, self._phi, self._mu, self._k0, self._h1, self._h2 = (
-            np.asarray(x, dtype=float) for x in (lam, phi, mu, k0, h1, h2)
-        )
+        self._lam, self._phi, self._k0 = (np.asarray(x, dtype=float) for x in (lambda_, phi, k0))
         m = len(self._lam)
-        for name, x in (("phi", self._phi), ("mu", self._mu), ("k0", self._k0), ("h1", self._h1), ("h2", self._h2)):
+        self._mu = np.ones(m) if mu is None else np.asarray(mu, dtype=float)
+        self._a = np.ones(m) if a is None else np.asarray(a, dtype=float)
+        if (h1 is None) != (h2 is None):
+            raise ValueError("LTASMC: give both ADM rates h1 and h2, or neither (no auxiliary dynamics)")
+        self._use_adm = h1 is not None
+        self._h1 = np.asarray(h1 if self._use_adm else np.zeros(m), dtype=float)
+        self._h2 = np.asarray(h2 if self._use_adm else np.zeros(m), dtype=float)
+        named = (("phi", self._phi), ("mu", self._mu), ("k0", self._k0), ("h1", self._h1), ("h2", self._h2))
+        for name, x in named + (("a", self._a),):
             if len(x) != m:
                 raise ValueError(f"LTASMC: {name} has {len(x)} entries, lambda has {m}; all need one per feature")
         if adaptive_law not in ADAPTIVE_LAWS:
             raise ValueError(f"LTASMC: adaptive_law must be one of {ADAPTIVE_LAWS}, got {adaptive_law!r}")
         if not period_s > 0:
             raise ValueError(f"LTASMC: period_s must be > 0, got {period_s}")
-        self._a = np.ones(m) if a is None else np.asarray(a, dtype=float)
         self._law = adaptive_law
-        self._use_adm = bool(use_auxiliary_dynamics)
         n_W = np.asarray(n_W, dtype=float)
         self._n_W = n_W / np.linalg.norm(n_W)
         self._period = float(period_s)
         self._m = m
         n = model.num_joints
         self._n = n
-        self.DeclareVectorInputPort("state", 2 * n)
-        self.DeclareVectorInputPort("s", m)
-        self.DeclareVectorInputPort("Z", m // 2)
-        for name in ("s_r", "s_r_dot", "s_r_ddot", "xi1", "xi2", "xi1_dot"):
-            self.DeclareVectorInputPort(name, m)
-        self.DeclareVectorInputPort("F_meas", 1)
-        self._ports = [self.get_input_port(i) for i in range(self.num_input_ports())]
+        self._zero_m = np.zeros(m)
+        self._state_port = self.DeclareVectorInputPort("state", 2 * n)
+        self._s_port = self.DeclareVectorInputPort("s", m)
+        self._Z_port = self.DeclareVectorInputPort("Z", m // 2)
+        self._s_r_port = self.DeclareVectorInputPort("s_r", m)
+        self._s_r_dot_port = self.DeclareVectorInputPort("s_r_dot", m)
+        self._s_r_ddot_port = self.DeclareVectorInputPort("s_r_ddot", m)
+        if self._use_adm:
+            self._xi1_port = self.DeclareVectorInputPort("xi1", m)
+            self._xi2_port = self.DeclareVectorInputPort("xi2", m)
+            self._xi1_dot_port = self.DeclareVectorInputPort("xi1_dot", m)
+        self._F_port = self.DeclareVectorInputPort("F_meas", 1)
         self._tau = self.DeclareDiscreteState(n)
         self._map = self.DeclareDiscreteState(m * n)
         self._r = self.DeclareDiscreteState(m)
@@ -181,23 +182,30 @@ class LTASMC(LeafSystem):
     def model(self) -> ArmModel:
         return self._model
 
-    def _inputs(self, context: Context) -> list[np.ndarray]:
-        return [port.Eval(context) for port in self._ports]
+    @property
+    def uses_auxiliary_dynamics(self) -> bool:
+        """Whether the controller has the ξ input ports (the ADM is wired to it)."""
+        return self._use_adm
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
-        x = self._ports[0].Eval(context)
+        x = self._state_port.Eval(context)
         tau = self._model.gravity_compensation(x[: self._n], x[self._n :])
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
         discrete_state.get_mutable_vector(self._k).SetFromVector(self._k0)
 
-    def control(self, context: Context) -> dict[str, np.ndarray]:
+    def control(self, context: Context) -> ControlOutput:
         """One control law evaluation from the current inputs and gains (what an update stores)."""
-        x, s, Z, s_r, s_r_dot, s_r_ddot, xi1, xi2, xi1_dot, F = self._inputs(context)
+        x = self._state_port.Eval(context)
+        s, Z = self._s_port.Eval(context), self._Z_port.Eval(context)
+        s_r, s_r_dot, s_r_ddot = (p.Eval(context) for p in (self._s_r_port, self._s_r_dot_port, self._s_r_ddot_port))
+        if self._use_adm:
+            xi1, xi2, xi1_dot = (p.Eval(context) for p in (self._xi1_port, self._xi2_port, self._xi1_dot_port))
+        else:
+            xi1 = xi2 = xi1_dot = self._zero_m
+        F = self._F_port.Eval(context)
         n = self._n
         q, v = x[:n], x[n:]
         fd = self._model.evaluate(q, v, s, Z)
-        if not self._use_adm:
-            xi1 = xi2 = xi1_dot = np.zeros(self._m)
         k = context.get_discrete_state(self._k).value()
         e_c, e_c_dot, r = sliding_variable(s - s_r, fd.s_dot - s_r_dot, xi1, xi1_dot, self._lam)
         if self._law == "static":
@@ -212,12 +220,12 @@ class LTASMC(LeafSystem):
             )
         feature_accel_map = np.linalg.solve(fd.M, fd.J_s.T).T
         k_next = update_gain(k, r, self._law, self._mu, self._a, self._period)
-        return {"tau": tau, "map": feature_accel_map, "r": r, "k_next": k_next, "e_c": e_c}
+        return ControlOutput(tau=tau, e_c=e_c, r=r, k_next=k_next, feature_accel_map=feature_accel_map)
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         out = self.control(context)
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(out["tau"])
-        discrete_state.get_mutable_vector(self._map).SetFromVector(out["map"].ravel())
-        discrete_state.get_mutable_vector(self._r).SetFromVector(out["r"])
-        discrete_state.get_mutable_vector(self._k).SetFromVector(out["k_next"])
-        discrete_state.get_mutable_vector(self._e_c).SetFromVector(out["e_c"])
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(out.tau)
+        discrete_state.get_mutable_vector(self._map).SetFromVector(out.feature_accel_map.ravel())
+        discrete_state.get_mutable_vector(self._r).SetFromVector(out.r)
+        discrete_state.get_mutable_vector(self._k).SetFromVector(out.k_next)
+        discrete_state.get_mutable_vector(self._e_c).SetFromVector(out.e_c)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
+from drake_vsadmit.control_law import ControlOutput, feature_space_pinv_solve
 from drake_vsadmit.robot import ArmModel
-from drake_vsadmit.systems.ltasmc import feature_space_pinv_solve
 
 
 def pvfc_torque(
@@ -53,7 +53,7 @@ class PVFC(LeafSystem):
         - F_meas
         output_ports:
         - tau
-        - e_s
+        - e_c
 
     Eqs. (56)-(57) with e_s = s - s_d, the tracking error of the desired features (paper-notes 9; not the
     admittance's s_r - s_d), a_vision = s̈_d - K_dv ė_s - K_pv e_s (px/s²), and the force PI
@@ -61,11 +61,13 @@ class PVFC(LeafSystem):
     reaction of the plane on the tool, +F_n n (paper-notes 7), so e_f > 0 accelerates the tool into the
     plane.  Discrete at ``period_s`` with zero-order hold; the force integral is its state.  Because PVFC
     tracks the surface path itself, it holds the penetration that F_d needs only through the force
-    integral.  ``tau`` (n, Nm), ``e_s`` (m, px) for logs.  At initialization τ = C q̇ - g.
+    integral.  ``tau`` (n, Nm), ``e_c`` = e_s (m, px, the error this law drives to zero) for logs.  At
+    initialization τ = C q̇ - g.
     """
 
     def __init__(
         self,
+        *,
         model: ArmModel,
         K_dv: float,
         K_pv: float,
@@ -89,19 +91,19 @@ class PVFC(LeafSystem):
         n = model.num_joints
         m = int(num_features)
         self._n = n
-        self.DeclareVectorInputPort("state", 2 * n)
-        self.DeclareVectorInputPort("s", m)
-        self.DeclareVectorInputPort("Z", m // 2)
-        for name in ("s_d", "s_d_dot", "s_d_ddot"):
-            self.DeclareVectorInputPort(name, m)
-        self.DeclareVectorInputPort("F_d", 1)
-        self.DeclareVectorInputPort("F_meas", 1)
-        self._ports = [self.get_input_port(i) for i in range(self.num_input_ports())]
+        self._state_port = self.DeclareVectorInputPort("state", 2 * n)
+        self._s_port = self.DeclareVectorInputPort("s", m)
+        self._Z_port = self.DeclareVectorInputPort("Z", m // 2)
+        self._s_d_port = self.DeclareVectorInputPort("s_d", m)
+        self._s_d_dot_port = self.DeclareVectorInputPort("s_d_dot", m)
+        self._s_d_ddot_port = self.DeclareVectorInputPort("s_d_ddot", m)
+        self._F_d_port = self.DeclareVectorInputPort("F_d", 1)
+        self._F_port = self.DeclareVectorInputPort("F_meas", 1)
         self._tau = self.DeclareDiscreteState(n)
         self._e_s = self.DeclareDiscreteState(m)
         self._integral = self.DeclareDiscreteState(1)
         self.DeclareStateOutputPort("tau", self._tau)
-        self.DeclareStateOutputPort("e_s", self._e_s)
+        self.DeclareStateOutputPort("e_c", self._e_s)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
 
@@ -110,13 +112,15 @@ class PVFC(LeafSystem):
         return self._model
 
     def _initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
-        x = self._ports[0].Eval(context)
+        x = self._state_port.Eval(context)
         tau = self._model.gravity_compensation(x[: self._n], x[self._n :])
         discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
 
-    def control(self, context: Context) -> tuple[np.ndarray, np.ndarray, float]:
-        """τ, e_s and the force error e_f from the current inputs and force integral."""
-        x, s, Z, s_d, s_d_dot, s_d_ddot, F_d, F = (port.Eval(context) for port in self._ports)
+    def control(self, context: Context) -> ControlOutput:
+        """τ, e_c = e_s and the force error e_f from the current inputs and force integral."""
+        x, s, Z = self._state_port.Eval(context), self._s_port.Eval(context), self._Z_port.Eval(context)
+        s_d, s_d_dot, s_d_ddot = (p.Eval(context) for p in (self._s_d_port, self._s_d_dot_port, self._s_d_ddot_port))
+        F_d, F = self._F_d_port.Eval(context), self._F_port.Eval(context)
         n = self._n
         fd = self._model.evaluate(x[:n], x[n:], s, Z)
         K_dv, K_pv, K_pf, K_if = self._gains
@@ -140,11 +144,11 @@ class PVFC(LeafSystem):
         )
         if not np.all(np.isfinite(tau)):
             raise RuntimeError(f"PVFC: non-finite torque {tau} at t = {context.get_time():.4f} s")
-        return tau, e_s, e_f
+        return ControlOutput(tau=tau, e_c=e_s, e_f=e_f)
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        tau, e_s, e_f = self.control(context)
+        out = self.control(context)
         integral = context.get_discrete_state(self._integral).value()[0]
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
-        discrete_state.get_mutable_vector(self._e_s).SetFromVector(e_s)
-        discrete_state.get_mutable_vector(self._integral).SetAtIndex(0, integral + e_f * self._period)
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(out.tau)
+        discrete_state.get_mutable_vector(self._e_s).SetFromVector(out.e_c)
+        discrete_state.get_mutable_vector(self._integral).SetAtIndex(0, integral + out.e_f * self._period)

@@ -34,6 +34,7 @@ class TorqueSaturation(LeafSystem):
 
     def __init__(
         self,
+        *,
         tau_min: np.ndarray,
         tau_max: np.ndarray,
         disturbance_fraction: float = 0.0,

@@ -83,6 +83,7 @@ class VisionAdmittanceReference(LeafSystem):
 
     def __init__(
         self,
+        *,
         stiffness_N_per_m: float,
         damping_N_s_per_m: float,
         inertia_kg: float,
@@ -120,16 +121,16 @@ class VisionAdmittanceReference(LeafSystem):
         self._intr = intrinsics
         self._mapping = mapping
         m = 2 * len(self._p_WA)
-        self.DeclareVectorInputPort("p_d", 3)
-        self.DeclareVectorInputPort("p_d_dot", 3)
-        self.DeclareVectorInputPort("p_d_ddot", 3)
-        self.DeclareVectorInputPort("F_d", 1)
-        self.DeclareVectorInputPort("F_meas", 1)
-        self._ports = [self.get_input_port(i) for i in range(5)]
+        self._p_d_port = self.DeclareVectorInputPort("p_d", 3)
+        self._p_d_dot_port = self.DeclareVectorInputPort("p_d_dot", 3)
+        self._p_d_ddot_port = self.DeclareVectorInputPort("p_d_ddot", 3)
+        self._F_d_port = self.DeclareVectorInputPort("F_d", 1)
+        self._F_port = self.DeclareVectorInputPort("F_meas", 1)
+        motion_ports = (self._p_d_port, self._p_d_dot_port, self._p_d_ddot_port)
         # [e_p, ė_p, ∫e_f, mean ë_p over the last period]
         self._x = self.DeclareDiscreteState(4)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
-        deps = {self.xd_ticket(), *(self.input_port_ticket(self.get_input_port(i).get_index()) for i in range(3))}
+        deps = {self.xd_ticket(), *(self.input_port_ticket(p.get_index()) for p in motion_ports)}
         # s_r, ṡ_r, s̈_r are computed together once per context change, then sliced by the ports.
         self._features_cache = self.DeclareCacheEntry(
             "reference features [s_r; s_r_dot; s_r_ddot]",
@@ -145,7 +146,7 @@ class VisionAdmittanceReference(LeafSystem):
     # -- state update ------------------------------------------------------------------------------------
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         e, ed, integral, _ = context.get_discrete_state(self._x).value()
-        e_f = self._ports[3].Eval(context)[0] - self._ports[4].Eval(context)[0]
+        e_f = self._F_d_port.Eval(context)[0] - self._F_port.Eval(context)[0]
         if not np.isfinite(e_f):
             raise RuntimeError(f"VisionAdmittanceReference: non-finite force error at t = {context.get_time():.4f} s")
         u = self.k_p * e_f + self.k_j * integral
@@ -163,9 +164,9 @@ class VisionAdmittanceReference(LeafSystem):
         """p_r, ṗ_r, p̈_r of the tool tip [m, m/s, m/s²] in world."""
         e, ed, edd = self.admittance_state(context)
         n = self._n_W
-        p = self._ports[0].Eval(context) - e * n
-        v = self._ports[1].Eval(context) - ed * n
-        a = self._ports[2].Eval(context) - edd * n
+        p = self._p_d_port.Eval(context) - e * n
+        v = self._p_d_dot_port.Eval(context) - ed * n
+        a = self._p_d_ddot_port.Eval(context) - edd * n
         return p, v, a
 
     def reference_features(self, context: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -35,26 +35,37 @@ FD0 = MODEL.evaluate(Q0, V0, S0, Z0)
 
 def _asmc(law="integral", a=A, k0=K0, use_adm=True):
     return ASMC(
-        ArmModel.from_config(CONFIG),
-        LAM,
-        PHI,
-        a,
-        k0,
-        H1,
-        H2,
+        model=ArmModel.from_config(CONFIG),
+        lambda_=LAM,
+        phi=PHI,
+        a=a,
+        k0=k0,
+        h1=H1 if use_adm else None,
+        h2=H2 if use_adm else None,
         n_W=N_W,
         period_s=T,
-        use_auxiliary_dynamics=use_adm,
         law=law,
     )
 
 
 def _ltasmc(k0):
-    return LTASMC(ArmModel.from_config(CONFIG), LAM, PHI, CONFIG.ltasmc.mu, k0, H1, H2, n_W=N_W, period_s=T)
+    return LTASMC(
+        model=ArmModel.from_config(CONFIG),
+        lambda_=LAM,
+        phi=PHI,
+        mu=CONFIG.ltasmc.mu,
+        k0=k0,
+        h1=H1,
+        h2=H2,
+        n_W=N_W,
+        period_s=T,
+    )
 
 
 def _fix(system, context, **values):
     for name, value in values.items():
+        if name.startswith("xi") and not system.uses_auxiliary_dynamics:
+            continue  # a controller without the ADM has no ξ ports (ξ ≡ 0)
         system.GetInputPort(name).FixValue(context, np.atleast_1d(np.asarray(value, dtype=float)))
 
 
@@ -210,34 +221,33 @@ def test_torque_is_ltasmc_torque_for_the_same_gain(law):
     k_stored = _out(system, context, "k")
     out = system.control(context)
     # The gain that enters this tick's torque: the stored one (integral) or a |r| of this tick (static).
-    k_used = k_stored if law == "integral" else A * np.abs(out["r"])
+    k_used = k_stored if law == "integral" else A * np.abs(out.r)
     if law == "integral":
-        np.testing.assert_allclose(k_used, K0 + 7 * A * np.abs(out["r"]) * T, rtol=1e-9)
+        np.testing.assert_allclose(k_used, K0 + 7 * A * np.abs(out.r) * T, rtol=1e-9)
     reference = _ltasmc(k_used)
     ref_context = _context(reference, **inputs)
     ref_out = reference.control(ref_context)
-    np.testing.assert_allclose(out["tau"], ref_out["tau"], rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(out["r"], ref_out["r"], rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(out["map"], ref_out["map"], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(out.tau, ref_out.tau, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(out.r, ref_out.r, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(out.feature_accel_map, ref_out.feature_accel_map, rtol=1e-12, atol=1e-12)
     # And the stored torque after a tick is that torque.
     _tick(system, context)
-    np.testing.assert_allclose(_out(system, context, "tau"), out["tau"], rtol=0, atol=0)
+    np.testing.assert_allclose(_out(system, context, "tau"), out.tau, rtol=0, atol=0)
     # The gain enters as -K sgn(r) in the feature-acceleration command (eq. 32-33).
     fd = MODEL.evaluate(Q0, V0, S0, Z0)
     v_cmd = feature_acceleration_command(
-        inputs["s_r_ddot"], xi[2], xi[1], fd.s_dot - inputs["s_r_dot"] - xi[2], out["r"], k_used, LAM, PHI, H1, H2
+        inputs["s_r_ddot"], xi[2], xi[1], fd.s_dot - inputs["s_r_dot"] - xi[2], out.r, k_used, LAM, PHI, H1, H2
     )
-    np.testing.assert_allclose(out["tau"], computed_torque(fd, v_cmd, 4.0, N_W), rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(out.tau, computed_torque(fd, v_cmd, 4.0, N_W), rtol=1e-8, atol=1e-8)
     # A different gain would give a different torque, so the comparison above is not vacuous.
     other_system = _ltasmc(k_used + 1.0)
     other = other_system.control(_context(other_system, **inputs))
-    assert np.max(np.abs(other["tau"] - out["tau"])) > 1e-3
+    assert np.max(np.abs(other.tau - out.tau)) > 1e-3
 
 
-def test_without_auxiliary_dynamics_xi_inputs_are_ignored():
-    rng = np.random.default_rng(15)
-    xi = tuple(rng.normal(scale=5.0, size=8) for _ in range(3))
+def test_without_auxiliary_dynamics_there_are_no_xi_inputs():
     system = _asmc(use_adm=False)
-    tau0 = system.control(_context(system, **_inputs(DE, DV)))["tau"]
-    tau1 = system.control(_context(system, **_inputs(DE, DV, xi=xi)))["tau"]
-    np.testing.assert_array_equal(tau0, tau1)
+    assert not any(system.HasInputPort(name) for name in ("xi1", "xi2", "xi1_dot"))
+    tau0 = system.control(_context(system, **_inputs(DE, DV))).tau
+    with_adm = _asmc(use_adm=True)
+    np.testing.assert_array_equal(tau0, with_adm.control(_context(with_adm, **_inputs(DE, DV))).tau)

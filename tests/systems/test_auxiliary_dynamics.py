@@ -19,7 +19,7 @@ def _expm_blocks(h1: float, h2: float, period: float) -> np.ndarray:
 def _make(h1, h2, n, period=T, dtau=None, G=None):
     h1 = np.asarray(h1, dtype=float)
     m = len(h1)
-    system = AuxiliaryDynamics(h1, h2, n, period_s=period)
+    system = AuxiliaryDynamics(h1=h1, h2=h2, num_joints=n, period_s=period)
     context = system.CreateDefaultContext()
     system.GetInputPort("delta_tau").FixValue(context, np.zeros(n) if dtau is None else dtau)
     system.GetInputPort("feature_accel_map").FixValue(context, np.eye(m, n).ravel() if G is None else G.ravel())
@@ -219,4 +219,4 @@ def test_outputs_follow_input_changes_without_an_update():
 )
 def test_bad_parameters_raise(h1, h2, n, period):
     with pytest.raises(ValueError):
-        AuxiliaryDynamics(np.array(h1), np.array(h2), n, period_s=period)
+        AuxiliaryDynamics(h1=np.array(h1), h2=np.array(h2), num_joints=n, period_s=period)

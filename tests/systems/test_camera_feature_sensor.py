@@ -33,10 +33,10 @@ def make_rig(noise_std_px=0.0, seed=0, period=1e-3):
     frame = robot.camera_frame
     sensor = builder.AddSystem(
         CameraFeatureSensor(
-            int(frame.body().index()),
-            frame.GetFixedPoseInBodyFrame(),
-            P_WA,
-            intrinsics_of(CONFIG),
+            body_index=int(frame.body().index()),
+            X_BC=frame.GetFixedPoseInBodyFrame(),
+            p_WA=P_WA,
+            intrinsics=intrinsics_of(CONFIG),
             period_s=period,
             noise_std_px=noise_std_px,
             seed=seed,
@@ -166,10 +166,10 @@ def test_visibility_error_behind_camera():
     # a sensor whose camera is flipped to look up: every point is behind it
     frame = robot.camera_frame
     flipped = CameraFeatureSensor(
-        int(frame.body().index()),
-        frame.GetFixedPoseInBodyFrame() @ RigidTransform(RollPitchYaw(np.pi, 0.0, 0.0), np.zeros(3)),
-        P_WA,
-        intrinsics_of(CONFIG),
+        body_index=int(frame.body().index()),
+        X_BC=frame.GetFixedPoseInBodyFrame() @ RigidTransform(RollPitchYaw(np.pi, 0.0, 0.0), np.zeros(3)),
+        p_WA=P_WA,
+        intrinsics=intrinsics_of(CONFIG),
     )
     ctx = flipped.CreateDefaultContext()
     poses = robot.plant.get_body_poses_output_port().Eval(plant_context)
@@ -194,7 +194,8 @@ def test_visibility_error_names_only_the_offending_point():
     """Three points in view and one behind the camera: only the one behind may be reported."""
     intr = intrinsics_of(CONFIG)
     points = np.array([[0.05, 0.0, 1.0], [-0.05, 0.02, 1.0], [0.0, 0.05, 0.8], [0.0, 0.0, -1.0]])
-    sensor = CameraFeatureSensor(0, RigidTransform(), points, intr)  # camera at the world origin
+    # The camera at the world origin.
+    sensor = CameraFeatureSensor(body_index=0, X_BC=RigidTransform(), p_WA=points, intrinsics=intr)
     ctx = sensor.CreateDefaultContext()
     sensor.get_input_port(0).FixValue(ctx, AbstractValue.Make([RigidTransform()]))
     # the first three are well inside the image

@@ -17,7 +17,7 @@ P_WA = np.asarray(CONFIG.camera.features_W_m)
 INTR = intrinsics_of(CONFIG)
 TRAJ = CONFIG.trajectory
 
-SYSTEM = DesiredTrajectory(TRAJ, R_WT, X_TC, P_WA, INTR)
+SYSTEM = DesiredTrajectory(cfg=TRAJ, R_WT=R_WT, X_TC=X_TC, p_WA=P_WA, intrinsics=INTR)
 FEATURE_PORTS = ("s_d", "s_d_dot", "s_d_ddot")
 
 

@@ -22,11 +22,11 @@ Q0 = np.array(CONFIG.robot.q0_rad)
 
 def make_sensor(robot, **kwargs):
     return ForceSensor(
-        robot.force_sensor_joint_index,
-        robot.tool_body_index,
-        robot.tool_mass_kg,
-        robot.p_BoBcm_B,
-        robot.n_W,
+        joint_index=robot.force_sensor_joint_index,
+        tool_body_index=robot.tool_body_index,
+        tool_mass_kg=robot.tool_mass_kg,
+        p_TTcm_T=robot.p_BoBcm_B,
+        n_W=robot.n_W,
         **kwargs,
     )
 
@@ -162,7 +162,14 @@ def test_sensor_in_built_diagram_reads_plant_contact_force():
 def fixed_input_sensor(F_true, sigma, seed, period=1e-3):
     """A sensor on body/joint 0 with zero mass: it reads minus the reaction along +z."""
     sensor = ForceSensor(
-        0, 0, 0.0, np.zeros(3), np.array([0.0, 0.0, 1.0]), period_s=period, noise_std_N=sigma, seed=seed
+        joint_index=0,
+        tool_body_index=0,
+        tool_mass_kg=0.0,
+        p_TTcm_T=np.zeros(3),
+        n_W=np.array([0.0, 0.0, 1.0]),
+        period_s=period,
+        noise_std_N=sigma,
+        seed=seed,
     )
     context = sensor.CreateDefaultContext()
     sensor.get_input_port(0).FixValue(context, AbstractValue.Make([SpatialForce(np.zeros(3), [0.0, 0.0, -F_true])]))

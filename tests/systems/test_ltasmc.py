@@ -157,16 +157,15 @@ def test_computed_torque_in_range_reproduces_joint_acceleration():
 def _controller(use_adm=True, k0=None, model=None):
     lt, adm = CONFIG.ltasmc, CONFIG.auxiliary_dynamics
     return LTASMC(
-        model or ArmModel.from_config(CONFIG),
-        lt.lambda_,
-        lt.phi,
-        lt.mu,
-        lt.k0 if k0 is None else k0,
-        adm.h1,
-        adm.h2,
+        model=model or ArmModel.from_config(CONFIG),
+        lambda_=lt.lambda_,
+        phi=lt.phi,
+        mu=lt.mu,
+        k0=lt.k0 if k0 is None else k0,
+        h1=adm.h1 if use_adm else None,
+        h2=adm.h2 if use_adm else None,
         n_W=N_W,
         period_s=T,
-        use_auxiliary_dynamics=use_adm,
     )
 
 
@@ -181,21 +180,10 @@ def _ideal_context(system, q=Q, v=V, s_r_ddot=None, F=3.0, xi=None):
     s, Z = true_features(q)
     fd = MODEL.evaluate(q, v, s, Z)
     s_r_ddot = np.random.default_rng(6).normal(scale=50.0, size=8) if s_r_ddot is None else s_r_ddot
-    xi1, xi2, xi1_dot = (np.zeros(8),) * 3 if xi is None else xi
-    _fix(
-        system,
-        context,
-        state=np.concatenate((q, v)),
-        s=s,
-        Z=Z,
-        s_r=s,
-        s_r_dot=fd.s_dot,
-        s_r_ddot=s_r_ddot,
-        xi1=xi1,
-        xi2=xi2,
-        xi1_dot=xi1_dot,
-        F_meas=F,
-    )
+    _fix(system, context, state=np.concatenate((q, v)), s=s, Z=Z, s_r=s, s_r_dot=fd.s_dot, s_r_ddot=s_r_ddot, F_meas=F)
+    if system.uses_auxiliary_dynamics:
+        xi1, xi2, xi1_dot = (np.zeros(8),) * 3 if xi is None else xi
+        _fix(system, context, xi1=xi1, xi2=xi2, xi1_dot=xi1_dot)
     return context, fd, s_r_ddot
 
 
@@ -218,13 +206,13 @@ def test_ideal_inputs_give_zero_sliding_variable_and_computed_torque_of_referenc
     system = _controller()
     context, fd, s_r_ddot = _ideal_context(system, F=3.0)
     out = system.control(context)
-    np.testing.assert_allclose(out["r"], 0.0, atol=1e-9)
-    np.testing.assert_allclose(out["e_c"], 0.0, atol=0)
-    np.testing.assert_allclose(out["tau"], computed_torque(fd, s_r_ddot, 3.0, N_W), rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(out.r, 0.0, atol=1e-9)
+    np.testing.assert_allclose(out.e_c, 0.0, atol=0)
+    np.testing.assert_allclose(out.tau, computed_torque(fd, s_r_ddot, 3.0, N_W), rtol=1e-10, atol=1e-10)
     _update(system, context)
-    np.testing.assert_allclose(system.GetOutputPort("tau").Eval(context), out["tau"], rtol=0, atol=0)
-    np.testing.assert_allclose(system.GetOutputPort("r").Eval(context), out["r"], rtol=0, atol=0)
-    qdd = forward_dynamics(Q, V, out["tau"], 3.0)
+    np.testing.assert_allclose(system.GetOutputPort("tau").Eval(context), out.tau, rtol=0, atol=0)
+    np.testing.assert_allclose(system.GetOutputPort("r").Eval(context), out.r, rtol=0, atol=0)
+    qdd = forward_dynamics(Q, V, out.tau, 3.0)
     J = fd.J_s
     np.testing.assert_allclose(
         np.linalg.pinv(J) @ (J @ qdd + fd.Jdot_s_v),
@@ -263,24 +251,28 @@ def test_feature_acceleration_map_is_Js_Minv():
     np.testing.assert_allclose(G @ dtau, fd.J_s @ dqdd, rtol=1e-8, atol=1e-8 * np.max(np.abs(G @ dtau)))
 
 
-def test_without_auxiliary_dynamics_the_xi_inputs_are_ignored():
+def test_without_auxiliary_dynamics_there_are_no_xi_inputs_and_xi_is_zero():
     rng = np.random.default_rng(9)
     xi = tuple(rng.normal(scale=5.0, size=8) for _ in range(3))
     without = _controller(use_adm=False)
+    assert not without.uses_auxiliary_dynamics
+    assert not any(without.HasInputPort(name) for name in ("xi1", "xi2", "xi1_dot"))
     ctx0, _, s_r_ddot = _ideal_context(without)
-    ctx1, _, _ = _ideal_context(without, s_r_ddot=s_r_ddot, xi=xi)
-    np.testing.assert_array_equal(without.control(ctx0)["tau"], without.control(ctx1)["tau"])
+    # The same law with the ADM and ξ = 0 gives the same torque, bit for bit.
+    zero_xi = _controller(use_adm=True)
+    ctx_zero, _, _ = _ideal_context(zero_xi, s_r_ddot=s_r_ddot)
+    np.testing.assert_array_equal(without.control(ctx0).tau, zero_xi.control(ctx_zero).tau)
     # With the ADM the same xi changes the torque: e_c = -xi1, and v gains -H1 xi1_dot - H2 xi2.
     with_adm = _controller(use_adm=True)
     ctx2, fd, _ = _ideal_context(with_adm, s_r_ddot=s_r_ddot, xi=xi)
     out = with_adm.control(ctx2)
-    np.testing.assert_allclose(out["e_c"], -xi[0], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out.e_c, -xi[0], rtol=1e-9, atol=1e-9)
     lt, adm = CONFIG.ltasmc, CONFIG.auxiliary_dynamics
     lam, phi, h1, h2 = (np.asarray(x) for x in (lt.lambda_, lt.phi, adm.h1, adm.h2))
     r = -xi[2] - lam * xi[0]
     v_cmd = s_r_ddot - h1 * xi[2] - h2 * xi[1] + lam * xi[2] - phi * r  # k0 = 0
-    np.testing.assert_allclose(out["tau"], computed_torque(fd, v_cmd, 3.0, N_W), rtol=1e-8, atol=1e-8)
-    assert np.max(np.abs(out["tau"] - without.control(ctx0)["tau"])) > 1e-3
+    np.testing.assert_allclose(out.tau, computed_torque(fd, v_cmd, 3.0, N_W), rtol=1e-8, atol=1e-8)
+    assert np.max(np.abs(out.tau - without.control(ctx0).tau)) > 1e-3
 
 
 @pytest.mark.parametrize("port, index", [("s", 0), ("Z", 1), ("state", 2), ("s_r_ddot", 3), ("F_meas", 0)])
@@ -300,7 +292,7 @@ def test_non_finite_input_raises(port, index):
 )
 def test_bad_parameters_raise(kwargs):
     args = {
-        "lam": np.ones(8),
+        "lambda_": np.ones(8),
         "phi": np.ones(8),
         "mu": np.ones(8),
         "k0": np.zeros(8),
@@ -309,7 +301,7 @@ def test_bad_parameters_raise(kwargs):
     }
     args.update(kwargs)
     with pytest.raises(ValueError):
-        LTASMC(MODEL, **args)
+        LTASMC(model=MODEL, **args)
 
 
 # -- short closed loop --------------------------------------------------------------------------------------

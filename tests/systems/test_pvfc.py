@@ -94,7 +94,7 @@ def test_contact_compensation_cancels_contact_force(a_force):
 def _pvfc(**kwargs):
     args = dict(GAINS, n_W=N_W, period_s=T)
     args.update(kwargs)
-    return PVFC(ArmModel.from_config(CONFIG), **args)
+    return PVFC(model=ArmModel.from_config(CONFIG), **args)
 
 
 def _fix(system, context, **values):
@@ -141,7 +141,7 @@ def test_e_s_output_is_s_minus_s_d_and_pd_pulls_features_to_s_d():
     system = _pvfc()
     context = _context(system, s_d=S - delta)
     _tick(system, context)
-    np.testing.assert_allclose(system.GetOutputPort("e_s").Eval(context), delta, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(system.GetOutputPort("e_c").Eval(context), delta, rtol=1e-12, atol=1e-12)
     tau = system.GetOutputPort("tau").Eval(context)
     # Velocities match (e_s_dot = 0), s_d_ddot = 0: a_vision = -K_pv e_s and the realised feature acceleration
     # opposes the error: e_s . s_ddot = -K_pv |P e_s|^2 < 0, P the projection on range(J_s).
@@ -157,7 +157,7 @@ def test_feature_velocity_error_is_damped():
     w = np.random.default_rng(27).normal(scale=20.0, size=8)
     system = _pvfc()
     context = _context(system, s_d_dot=FD.s_dot - w)
-    tau = system.control(context)[0]
+    tau = system.control(context).tau
     qdd = forward_dynamics(Q, V, tau, 10.0)
     P = FD.J_s @ np.linalg.pinv(FD.J_s)
     np.testing.assert_allclose(
@@ -181,9 +181,9 @@ def test_force_integral_sign_and_tool_acceleration(F_meas, F_d):
     assert np.sign(np.diff(integrals)).tolist() == [np.sign(e_f)] * ticks
     # Torque with the force error and integral against the same inputs with e_f = 0 and no integral (the same
     # F_meas, so the contact compensation is the same in both).
-    tau = system.control(context)[0]
+    tau = system.control(context).tau
     baseline = _pvfc()
-    tau0 = baseline.control(_context(baseline, F_d=F_meas, F_meas=F_meas))[0]
+    tau0 = baseline.control(_context(baseline, F_d=F_meas, F_meas=F_meas)).tau
     d_acc = J_TOOL @ (forward_dynamics(Q, V, tau, F_meas) - forward_dynamics(Q, V, tau0, F_meas))
     a_force = GAINS["K_pf"] * e_f + GAINS["K_if"] * integrals[-1]
     np.testing.assert_allclose(d_acc[:3], -a_force * N_W, atol=1e-8 * abs(a_force))
@@ -198,9 +198,9 @@ def test_integral_term_alone_has_the_same_sign():
     for _ in range(10):
         _tick(system, context)
     _fix(system, context, F_meas=10.0)
-    tau = system.control(context)[0]
+    tau = system.control(context).tau
     baseline = _pvfc()
-    tau0 = baseline.control(_context(baseline, F_d=10.0, F_meas=10.0))[0]
+    tau0 = baseline.control(_context(baseline, F_d=10.0, F_meas=10.0)).tau
     d_acc = FD.J_tip @ (forward_dynamics(Q, V, tau, 10.0) - forward_dynamics(Q, V, tau0, 10.0))
     np.testing.assert_allclose(d_acc, -GAINS["K_if"] * 4.0 * 10 * T * N_W, atol=1e-9)
     assert d_acc[2] < 0
@@ -209,8 +209,8 @@ def test_integral_term_alone_has_the_same_sign():
 def test_system_torque_compensates_the_measured_contact_force():
     """Same commands, different measured force F: the arm's motion under the actual push F n is the same."""
     system = _pvfc(K_pf=0.0, K_if=0.0)
-    tau_a = system.control(_context(system, F_d=0.0, F_meas=0.0))[0]
-    tau_b = system.control(_context(system, F_d=9.0, F_meas=9.0))[0]
+    tau_a = system.control(_context(system, F_d=0.0, F_meas=0.0)).tau
+    tau_b = system.control(_context(system, F_d=9.0, F_meas=9.0)).tau
     np.testing.assert_allclose(
         forward_dynamics(Q, V, tau_b, 9.0), forward_dynamics(Q, V, tau_a, 0.0), rtol=1e-9, atol=1e-9
     )

@@ -36,7 +36,7 @@ def bounds_and_tau(draw):
 @given(bounds_and_tau())
 def test_outputs_bounded_and_delta_exact(case):
     lo, hi, tau = case
-    system = TorqueSaturation(lo, hi)
+    system = TorqueSaturation(tau_min=lo, tau_max=hi)
     applied, delta = _outputs(system, tau)
     assert np.all(applied >= lo) and np.all(applied <= hi)
     # sat(tau) is the closest point of the box: tau itself inside, the violated bound outside.
@@ -51,7 +51,7 @@ def test_outputs_bounded_and_delta_exact(case):
 def test_identity_inside_bounds(case):
     lo, hi, _ = case
     tau = lo + 0.37 * (hi - lo)
-    applied, delta = _outputs(TorqueSaturation(lo, hi), tau)
+    applied, delta = _outputs(TorqueSaturation(tau_min=lo, tau_max=hi), tau)
     np.testing.assert_array_equal(applied, tau)
     np.testing.assert_array_equal(delta, 0.0)
 
@@ -59,7 +59,7 @@ def test_identity_inside_bounds(case):
 @settings(max_examples=30, deadline=None)
 @given(arrays(float, 6, elements=st.floats(min_value=-1e12, max_value=1e12)))
 def test_infinite_bounds_are_the_identity(tau):
-    applied, delta = _outputs(TorqueSaturation(np.full(6, -np.inf), np.full(6, np.inf)), tau)
+    applied, delta = _outputs(TorqueSaturation(tau_min=np.full(6, -np.inf), tau_max=np.full(6, np.inf)), tau)
     np.testing.assert_array_equal(applied, tau)
     np.testing.assert_array_equal(delta, 0.0)
 
@@ -68,7 +68,7 @@ def _disturbance_draws(seed, ticks, fraction=0.01, tau=None):
     """n_k = (tau_applied - sat(tau)) / (fraction |sat(tau)|) at ticks 0..ticks-1, from the periodic update."""
     lo, hi = np.full(6, -8.0), np.full(6, 8.0)
     tau = np.array([3.0, -5.0, 12.0, -0.5, 8.0, -20.0]) if tau is None else tau
-    system = TorqueSaturation(lo, hi, disturbance_fraction=fraction, period_s=T, seed=seed)
+    system = TorqueSaturation(tau_min=lo, tau_max=hi, disturbance_fraction=fraction, period_s=T, seed=seed)
     context = system.CreateDefaultContext()
     system.GetInputPort("tau").FixValue(context, tau)
     sat = saturate(tau, lo, hi)
@@ -107,7 +107,7 @@ def test_disturbance_scales_with_fraction_and_is_held_between_ticks():
     tau = np.linspace(-6.0, 6.0, 6) + 0.1
     draws = {}
     for fraction in (0.01, 0.05):
-        system = TorqueSaturation(lo, hi, disturbance_fraction=fraction, period_s=T, seed=3)
+        system = TorqueSaturation(tau_min=lo, tau_max=hi, disturbance_fraction=fraction, period_s=T, seed=3)
         context = system.CreateDefaultContext()
         system.GetInputPort("tau").FixValue(context, tau)
         context.SetTime(5 * T)
@@ -128,7 +128,7 @@ def test_disturbance_deterministic_per_seed_and_seeds_differ():
 
 
 def test_zero_fraction_has_no_disturbance_and_no_state():
-    system = TorqueSaturation(np.full(3, -1.0), np.full(3, 1.0), disturbance_fraction=0.0)
+    system = TorqueSaturation(tau_min=np.full(3, -1.0), tau_max=np.full(3, 1.0), disturbance_fraction=0.0)
     assert system.CreateDefaultContext().num_discrete_state_groups() == 0
     applied, _ = _outputs(system, np.array([0.5, -2.0, 0.1]), t=0.123)
     np.testing.assert_array_equal(applied, [0.5, -1.0, 0.1])
@@ -148,4 +148,4 @@ def test_zero_fraction_has_no_disturbance_and_no_state():
 )
 def test_bad_parameters_raise(lo, hi, kwargs):
     with pytest.raises(ValueError):
-        TorqueSaturation(np.array(lo, dtype=float), np.array(hi, dtype=float), **kwargs)
+        TorqueSaturation(tau_min=np.array(lo, dtype=float), tau_max=np.array(hi, dtype=float), **kwargs)

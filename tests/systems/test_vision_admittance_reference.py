@@ -24,15 +24,15 @@ def _make(mapping="exact", rho=None, k_p=None, k_j=None, config=CONFIG):
     a = config.admittance
     K_a = config.surface.stiffness_N_per_m / (a.rho if rho is None else rho)
     system = VisionAdmittanceReference(
-        K_a,
-        a.damping_N_s_per_m,
-        a.inertia_kg,
-        a.k_p if k_p is None else k_p,
-        a.k_j if k_j is None else k_j,
-        R_WT,
-        X_TC,
-        P_WA,
-        INTR,
+        stiffness_N_per_m=K_a,
+        damping_N_s_per_m=a.damping_N_s_per_m,
+        inertia_kg=a.inertia_kg,
+        k_p=a.k_p if k_p is None else k_p,
+        k_j=a.k_j if k_j is None else k_j,
+        R_WT=R_WT,
+        X_TC=X_TC,
+        p_WA=P_WA,
+        intrinsics=INTR,
         n_W=N_W,
         period_s=a.sample_period_s,
         mapping=mapping,
@@ -164,7 +164,17 @@ def test_force_loop_time_constant_matches_paper_notes(rho, damping, inertia, win
     D = a.damping_N_s_per_m if damping is None else damping
     B = a.inertia_kg if inertia is None else inertia
     system = VisionAdmittanceReference(
-        K_e / rho, D, B, a.k_p, a.k_j, R_WT, X_TC, P_WA, INTR, n_W=N_W, period_s=a.sample_period_s
+        stiffness_N_per_m=K_e / rho,
+        damping_N_s_per_m=D,
+        inertia_kg=B,
+        k_p=a.k_p,
+        k_j=a.k_j,
+        R_WT=R_WT,
+        X_TC=X_TC,
+        p_WA=P_WA,
+        intrinsics=INTR,
+        n_W=N_W,
+        period_s=a.sample_period_s,
     )
     context = system.CreateDefaultContext()
     _set_time(system, context, 3.5)
@@ -194,7 +204,7 @@ def test_force_loop_time_constant_matches_paper_notes(rho, damping, inertia, win
 def test_zero_offset_gives_desired_features_exactly(mapping, t):
     system, context = _make(mapping)
     _set_time(system, context, t)
-    desired = DesiredTrajectory(CONFIG.trajectory, R_WT, X_TC, P_WA, INTR)
+    desired = DesiredTrajectory(cfg=CONFIG.trajectory, R_WT=R_WT, X_TC=X_TC, p_WA=P_WA, intrinsics=INTR)
     dctx = desired.CreateDefaultContext()
     dctx.SetTime(t)
     for out, name in zip(_features(system, context), ("s_d", "s_d_dot", "s_d_ddot"), strict=True):
@@ -221,7 +231,7 @@ def test_mappings_agree_to_first_order(t):
 
 
 def _desired_s(t):
-    desired = DesiredTrajectory(CONFIG.trajectory, R_WT, X_TC, P_WA, INTR)
+    desired = DesiredTrajectory(cfg=CONFIG.trajectory, R_WT=R_WT, X_TC=X_TC, p_WA=P_WA, intrinsics=INTR)
     return desired.features_at(t)[0]
 
 

@@ -11,7 +11,7 @@ import pytest
 from drake_vsadmit import cli
 from drake_vsadmit.config import CONTROLLERS, Config, replace
 from drake_vsadmit.diagram import build_diagram
-from drake_vsadmit.diagrams import GraphvizMissingError, diagram_dot_texts, normalize_dot, write_diagrams
+from drake_vsadmit.graphviz import GraphvizMissingError, diagram_dot_texts, normalize_dot, write_diagrams
 
 DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
 
@@ -66,7 +66,7 @@ def test_svg_names_every_system_and_connected_port(controller):
 
 
 def test_missing_graphviz_is_a_clear_message(monkeypatch, tmp_path, capsys):
-    monkeypatch.setattr("drake_vsadmit.diagrams.shutil.which", lambda name: None)
+    monkeypatch.setattr("drake_vsadmit.graphviz.shutil.which", lambda name: None)
     with pytest.raises(GraphvizMissingError, match="apt-get install graphviz"):
         write_diagrams(tmp_path)
     assert cli.main(["diagram", "--out", str(tmp_path)]) == 3

@@ -1,0 +1,48 @@
+"""Nothing changes but the code: short runs of every controller against signals recorded before a refactor.
+
+``tests/data/reference_signals.npz`` holds every logged signal (every 10th row) of 1 s runs of Case 1 (all four
+controllers), Case 2 (with and without the ADM) and Case 3 (seed 1: noise, disturbance, inertia error,
+saturation), recorded at the commit named in ``reference_signals.json`` before the package's layer above the
+blocks was restructured (issue 7).  The same configurations must give the same signals to 1e-9 (relative,
+with an absolute floor of 1e-9 in each signal's unit), and the same metrics.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_vsadmit.config import case_path, load_config, replace
+from drake_vsadmit.metrics import compute_metrics
+from drake_vsadmit.simulate import run_simulation
+
+DATA = Path(__file__).resolve().parent / "data"
+INFO = json.loads((DATA / "reference_signals.json").read_text())
+RTOL = ATOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def reference():
+    with np.load(DATA / "reference_signals.npz") as data:
+        return {k: data[k] for k in data.files}
+
+
+@pytest.mark.parametrize("case, controller, seed", [tuple(r) for r in INFO["runs"]])
+def test_signals_and_metrics_unchanged(reference, case, controller, seed):
+    config = replace(load_config(case_path(case)), controller=controller, seed=seed)
+    result = run_simulation(config, duration_s=INFO["duration_s"])
+    name = f"{case}/{controller}/seed{seed}"
+    keys = [k.removeprefix(name + "/") for k in reference if k.startswith(name + "/")]
+    assert sorted(keys) == sorted(result.timeseries), "the set of logged signals changed"
+    for key in keys:
+        expected = reference[f"{name}/{key}"]
+        actual = np.asarray(result.timeseries[key])[:: INFO["decimate"]]
+        np.testing.assert_allclose(actual, expected, rtol=RTOL, atol=ATOL, equal_nan=True, err_msg=f"{name}: {key}")
+    metrics = compute_metrics(result.timeseries, config)
+    for key, value in INFO["metrics"][name].items():
+        if value is None:
+            assert not math.isfinite(metrics[key]), f"{name}: {key} = {metrics[key]}, recorded as not reached"
+        else:
+            assert metrics[key] == pytest.approx(value, rel=RTOL, abs=ATOL), f"{name}: {key}"
