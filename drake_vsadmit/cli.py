@@ -1,9 +1,16 @@
-"""Command line: ``vsadmit run`` (one case) and ``vsadmit paper`` (the main job of ``make run``)."""
+"""Command line: ``vsadmit run`` (one case) and ``vsadmit paper`` (the main job of ``make run``).
+
+Argument parsing only; everything it runs is a function of the package.  Bad input of any kind (a flag, a
+``--set``, a case file, a run folder) ends in one line on stderr naming the field, the value and what is
+allowed, exit code 2; a run that fails ends in one line, exit code 1, with its partial run folder written;
+``--debug`` shows the Python traceback instead.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -27,16 +34,22 @@ def _changes(args: argparse.Namespace) -> dict[str, object]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from drake_vsadmit.metrics import metrics_table  # noqa: PLC0415 (heavy imports only when running)
-    from drake_vsadmit.runs import run_case  # noqa: PLC0415
+    from drake_vsadmit.runs import prepare_out_dir, run_case  # noqa: PLC0415
 
     config = resolve_config(args.case, _changes(args), args.set or [])
-    out = Path(args.out) if args.out else Path("results") / f"{config.case}_{config.controller}"
-    metrics = run_case(config, out, plot=not args.no_plot).metrics
+    out = Path(args.out) if args.out else Path("results") / "runs" / f"{config.case}_{config.controller}"
+    prepare_out_dir(out, overwrite=args.overwrite)  # before simulating: a bad --out must not cost the run
+    record = run_case(config, out, plot=not args.no_plot, strict=args.strict, overwrite=args.overwrite)
+    for w in record.metrics["warnings"]:
+        print(f"vsadmit run: warning ({w['code']}): {w['message']}", file=sys.stderr)
+    if not record.ok:
+        print(f"vsadmit run: the run failed: {record.failure_message}; what it computed is in {out}", file=sys.stderr)
+        return 1
     if args.replay:
         from drake_vsadmit.replay import write_replay  # noqa: PLC0415
 
         print(f"wrote {write_replay(out, out / 'replay.html')}")
-    print(metrics_table({out.name: metrics}))
+    print(metrics_table({out.name: record.metrics}))
     print(f"wrote {out}/metrics.json, timeseries.npz, config.yaml" + ("" if args.no_plot else " and figures"))
     return 0
 
@@ -48,20 +61,20 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     case = str(args.case).removeprefix("case")
     if case not in CASE_CONTROLLERS:
-        raise ConfigError(f"--case must be one of {sorted(CASE_CONTROLLERS)}, got {args.case!r}")
+        raise ConfigError(f"invalid --case {args.case!r}; allowed: one of {sorted(CASE_CONTROLLERS)}")
     specs = [
         RunSpec(f"case{case}", f"case{case}", c, seed=seed, duration_s=args.duration, save_timeseries=seed == 0)
         for seed in range(args.seeds)
         for c in CASE_CONTROLLERS[case]
     ]
-    out = Path(args.out)
+    out = Path(args.out) / f"case{case}"
     outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot)
     for o in outcomes:
         if o.error:
             print(f"FAILED {o.spec.name}: {o.error}", file=sys.stderr)
     table = comparison_table(group_metrics(outcomes), f"case{case}", CASE_CONTROLLERS[case])
     print(table)
-    write_text_atomic(out / f"case{case}" / "comparison.md", table)
+    write_text_atomic(out / "comparison.md", table)
     return 1 if any(o.error for o in outcomes) else 0
 
 
@@ -86,7 +99,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
             raise ConfigError(f"--report-only needs {runs_file} from an earlier `vsadmit paper --out {out}`")
         outcomes = load_outcomes(runs_file)
         seeds = 1 + max(o.spec.seed for o in outcomes)
-        info = json.loads((out / "run_info.json").read_text())
+        info = _read_run_info(out / "run_info.json")
         command = f"{info['command']}` (report re-rendered from {runs_file} by `vsadmit paper --report-only"
         report = write_results(outcomes, out, _report_path(args), command, float(info["wall_time_s"]), seeds)
         print(f"rewrote {report} from {runs_file}")
@@ -112,6 +125,14 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return 1 if any(o.error for o in outcomes) else 0
 
 
+def _read_run_info(path: Path) -> dict:
+    try:
+        info = json.loads(path.read_text())
+        return {"command": str(info["command"]), "wall_time_s": float(info["wall_time_s"])}
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ConfigError(f"invalid run folder: {path} is missing or corrupt ({type(e).__name__}: {e})") from None
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     from drake_vsadmit.replay import write_replay  # noqa: PLC0415
 
@@ -119,8 +140,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     try:
         path = write_replay(Path(args.dir), html, fps=args.fps)
     except (FileNotFoundError, KeyError) as e:
-        print(f"vsadmit replay: {args.dir} is not a run folder of `vsadmit run` ({e})", file=sys.stderr)
-        return 2
+        raise ConfigError(f"invalid run folder {args.dir!r}: not a run folder of `vsadmit run` ({e})") from None
     print(f"wrote {path} (open it in a browser; it needs no server and no network)")
     return 0
 
@@ -137,15 +157,48 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line and exit code 2 (like every other bad input)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: {message}\n")
+
+
+def _number(kind: type, minimum: float, strict: bool) -> object:
+    """An argparse type: a number of ``kind`` > minimum (strict) or >= minimum, finite."""
+    allowed = f"{'an integer' if kind is int else 'a number'} {'>' if strict else '>='} {minimum:g}"
+
+    def parse(text: str) -> object:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed}") from None
+        if not (math.isfinite(value) and (value > minimum if strict else value >= minimum)):
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed}")
+        return value
+
+    parse.__name__ = allowed  # what argparse names in "invalid <type> value"
+    return parse
+
+
+_POSITIVE = _number(float, 0.0, strict=True)
+_COUNT = _number(int, 1, strict=False)
+_NATURAL = _number(int, 0, strict=False)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", help="show the Python traceback of an error")
+    parser = _Parser(
         prog="vsadmit",
+        parents=[common],
         description="Reproduce Huang et al. (2024), vision-based adaptive LT sliding-mode admittance control, "
         "in Drake.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser(
         "run",
+        parents=[common],
         help="simulate one case and write metrics, time series and figures",
         description="Simulate one case file (cases/caseN.yaml) and write DIR/metrics.json, "
         "DIR/timeseries.npz, DIR/config.yaml and PNG figures.",
@@ -154,12 +207,18 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--controller", choices=list(CONTROLLERS), default=None, help="controller (default: the case file's)"
     )
-    run.add_argument("--out", default=None, help="output folder (default: results/<case>_<controller>)")
-    run.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the case's, 20)")
-    run.add_argument("--seed", type=int, default=None, help="seed of every random draw (default: the case's, 0)")
+    run.add_argument("--out", default=None, help="output folder (default: results/runs/<case>_<controller>)")
+    run.add_argument(
+        "--overwrite", action="store_true", help="replace the run in a non-empty --out folder (it is cleared first)"
+    )
+    run.add_argument(
+        "--strict", action="store_true", help="a run the health monitor warns about fails (exit code 1)"
+    )
+    run.add_argument("--duration", type=_POSITIVE, default=None, help="simulated time [s] (default: the case's, 20)")
+    run.add_argument("--seed", type=_NATURAL, default=None, help="seed of every random draw (default: the case's, 0)")
     run.add_argument(
         "--rho",
-        type=float,
+        type=_POSITIVE,
         default=None,
         help="admittance stiffness ratio K_e/K_a (default 200; 1 = the paper's literal K_a = K_e)",
     )
@@ -174,6 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
     replay = sub.add_parser(
         "replay",
+        parents=[common],
         help="write a self-contained 3-D replay (HTML) of a saved run",
         description="Replay the run saved in DIR (config.yaml, timeseries.npz from `vsadmit run`) in Meshcat and "
         "write a self-contained HTML page: arm, surface, the four features, the camera frustum, the tool path "
@@ -181,30 +241,34 @@ def build_parser() -> argparse.ArgumentParser:
     )
     replay.add_argument("dir", help="a run folder written by `vsadmit run` or `vsadmit paper`")
     replay.add_argument("--html", default=None, help="output file (default: DIR/replay.html)")
-    replay.add_argument("--fps", type=float, default=30.0, help="frames per second of the recording (default 30)")
+    replay.add_argument("--fps", type=_POSITIVE, default=30.0, help="frames per second of the recording (default 30)")
     replay.set_defaults(func=cmd_replay)
     compare = sub.add_parser(
         "compare",
+        parents=[common],
         help="run every controller of one case and compare with the paper",
         description="Run every controller of case N (1: LTASMC, ASMC, PVFC; 2: LTASMC with and without ADM; "
         "3: LTASMC, ASMC, PVFC) and print our metrics next to the paper's values with the ratio.",
     )
     compare.add_argument("--case", required=True, help="1, 2 or 3")
-    compare.add_argument("--seeds", type=int, default=1, help="seeds per controller (default 1)")
-    compare.add_argument("--duration", type=float, default=None, help="simulated time per run [s] (default 20)")
-    compare.add_argument("--out", default="results", help="output folder (default: results)")
-    compare.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    compare.add_argument("--seeds", type=_COUNT, default=1, help="seeds per controller (default 1)")
+    compare.add_argument("--duration", type=_POSITIVE, default=None, help="simulated time per run [s] (default 20)")
+    compare.add_argument(
+        "--out", default="results/compare", help="output folder (default: results/compare; OUT/caseN/ per case)"
+    )
+    compare.add_argument("--workers", type=_COUNT, default=None, help="worker processes (default: all cores)")
     compare.add_argument("--no-plot", action="store_true", help="skip the per-run figures")
     compare.set_defaults(func=cmd_compare)
     paper = sub.add_parser(
         "paper",
+        parents=[common],
         help="the main job: all three cases, all controllers, figures, docs/results.md",
         description="Reproduce Section 5: Cases 1-3 with LTASMC, ASMC and PVFC (and LTASMC without ADM in Case "
         "2), the ambiguous readings, Case 3 and Case 1-with-noise over --seeds seeds in parallel processes; "
         "write results/<group>/<controller>/, results/figures/ (Figs. 4-8) and the report docs/results.md.",
     )
     paper.add_argument(
-        "--seeds", type=int, default=6, help="seeds per controller in Case 3 and Case 1 with noise (default 6)"
+        "--seeds", type=_COUNT, default=6, help="seeds per controller in Case 3 and Case 1 with noise (default 6)"
     )
     paper.add_argument("--out", default="results", help="output folder (default: results)")
     paper.add_argument(
@@ -212,8 +276,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="report path (default: OUT/results.md; `make report` writes the committed docs/results.md)",
     )
-    paper.add_argument("--duration", type=float, default=None, help="simulated time per run [s] (default 20)")
-    paper.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    paper.add_argument("--duration", type=_POSITIVE, default=None, help="simulated time per run [s] (default 20)")
+    paper.add_argument("--workers", type=_COUNT, default=None, help="worker processes (default: all cores)")
     paper.add_argument("--no-plot", action="store_true", help="skip the per-run figures (paper figures are drawn)")
     paper.add_argument(
         "--report-only",
@@ -223,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     paper.set_defaults(func=cmd_paper)
     diagram = sub.add_parser(
         "diagram",
+        parents=[common],
         help="render the system diagrams (Graphviz) of every controller configuration",
         description="Write diagrams/system_<controller>.{dot,svg,png} (the top-level Diagram) and "
         "diagrams/controller_<controller>.{dot,svg,png} (the controller block with its ports) from Drake's "
@@ -238,12 +303,28 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")  # the command line only writes files; notebooks keep their own backend
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:  # argparse: --help (0) or a bad flag (2, its one line already printed)
+        return int(e.code or 0)
     try:
         return args.func(args)
     except ConfigError as e:
-        print(f"vsadmit: {e}", file=sys.stderr)
+        if args.debug:
+            raise
+        print(f"vsadmit {args.command}: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"vsadmit {args.command}: interrupted; what was computed is kept", file=sys.stderr)
+        return 130
+    except Exception as e:  # the last net: one line, the traceback with --debug
+        if args.debug:
+            raise
+        first = (str(e).strip().splitlines() or [""])[0]
+        print(f"vsadmit {args.command}: {type(e).__name__}: {first} (--debug shows the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

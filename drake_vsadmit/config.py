@@ -5,15 +5,16 @@ Every case is a small YAML file that overrides some of these defaults; :func:`lo
 field.  Units are in the field names (``_s``, ``_px``, ``_N``, ``_Nm``, ``_m``) or docstrings.
 """
 
-import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
-from pydrake.systems.analysis import SimulatorConfig
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
-from drake_vsadmit import resources
+from drake_vsadmit import resources, yaml_schema
 
 N_FEATURES = 8  # 4 image points, (u, v) each
 
@@ -224,6 +225,13 @@ class SaturationConfig:
     disturbance_fraction: float = 0.0
 
 
+#: What a case name may be: it names result folders.
+CASE_NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.+-]*"
+
+#: Drake's integration schemes without an error estimate: they run fixed-step at max_step_size only.
+FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
+
+
 def _default_simulator() -> SimulatorConfig:
     return SimulatorConfig(
         integration_scheme="runge_kutta3",
@@ -308,9 +316,26 @@ def _vector(name: str, v: list, n: int | None, positive: bool = False, nonneg: b
 
 def _validate(c: Config) -> None:
     _require(c.controller in CONTROLLERS, "controller", c.controller, f"one of {list(CONTROLLERS)}")
-    _require(isinstance(c.seed, int) and c.seed >= 0, "seed", c.seed, "an integer >= 0")
+    # Seeds are 32-bit: numpy's SeedSequence splits larger integers into 32-bit words, so 2**32 + k would share
+    # noise with shorter seed lists.
+    _require(isinstance(c.seed, int) and 0 <= c.seed < 2**32, "seed", c.seed, "an integer in [0, 2**32)")
+    # The case name names result folders (results/<case>_<controller>): a plain name, no path.
+    _require(
+        isinstance(c.case, str) and re.fullmatch(CASE_NAME_PATTERN, c.case) is not None and ".." not in c.case,
+        "case",
+        c.case,
+        "a plain name of letters, digits and _ . + - (it names result folders)",
+    )
     r = c.robot
     _vector("robot.q0_rad", r.q0_rad, None)
+    _require(len(r.q0_rad) > 0, "robot.q0_rad", r.q0_rad, "one position per joint of the arm")
+    _require(
+        len(r.v0_rad_per_s) == len(r.q0_rad),
+        "robot.q0_rad",
+        r.q0_rad,
+        f"one position per joint, as many as robot.v0_rad_per_s has ({len(r.v0_rad_per_s)}; both must have the "
+        "arm's joint count)",
+    )
     _vector("robot.v0_rad_per_s", r.v0_rad_per_s, len(r.q0_rad))
     cam = c.camera
     _positive("camera.focal_length_px", cam.focal_length_px)
@@ -326,6 +351,15 @@ def _validate(c: Config) -> None:
     )
     for i, p in enumerate(cam.features_W_m):
         _vector(f"camera.features_W_m[{i}]", p, 3)
+    for i in range(len(cam.features_W_m)):
+        for j in range(i):
+            d = math.dist(cam.features_W_m[i], cam.features_W_m[j])
+            _require(
+                d > 1e-6,
+                f"camera.features_W_m[{i}]",
+                cam.features_W_m[i],
+                f"a point distinct from camera.features_W_m[{j}] (coincident features make J_s singular)",
+            )
     s = c.surface
     _vector("surface.top_center_W_m", s.top_center_W_m, 3)
     _vector("surface.size_m", s.size_m, 3, positive=True)
@@ -400,8 +434,29 @@ def _validate(c: Config) -> None:
     _nonnegative("saturation.disturbance_fraction", sat.disturbance_fraction)
     _positive("simulation.duration_s", c.simulation.duration_s)
     sim = c.simulation.simulator
+    _require(
+        sim.integration_scheme in GetIntegrationSchemes(),
+        "simulation.simulator.integration_scheme",
+        sim.integration_scheme,
+        f"one of {GetIntegrationSchemes()}",
+    )
+    _require(
+        not (sim.use_error_control and sim.integration_scheme in FIXED_STEP_SCHEMES),
+        "simulation.simulator.integration_scheme",
+        sim.integration_scheme,
+        f"an error-controlled scheme (not {list(FIXED_STEP_SCHEMES)}), or set simulation.simulator.use_error_control: "
+        "false to run it fixed-step at max_step_size",
+    )
     _positive("simulation.simulator.accuracy", sim.accuracy)
     _positive("simulation.simulator.max_step_size", sim.max_step_size)
+    # Every sample instant, noise tick and metric window counts from t = 0.
+    _require(sim.start_time == 0.0, "simulation.simulator.start_time", sim.start_time, "0 (runs start at t = 0)")
+    _require(
+        _finite(sim.target_realtime_rate) and sim.target_realtime_rate >= 0,
+        "simulation.simulator.target_realtime_rate",
+        sim.target_realtime_rate,
+        "a finite number >= 0 (0: as fast as possible)",
+    )
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -429,19 +484,48 @@ def case_path(case: str | int) -> Path:
     )
 
 
-def load_config(filename: str | Path | None = None, data: str | None = None) -> Config:
-    """Load a :class:`Config` from a YAML file or string over the paper's defaults, and validate it."""
+def _read_case_text(filename: str | Path) -> str:
+    path = Path(filename)
+    if path.is_dir():
+        raise ConfigError(f"invalid configuration file {str(path)!r}: it is a directory; allowed: a YAML file")
     try:
-        if filename is not None:
-            config = yaml_load_typed(schema=Config, filename=str(filename), defaults=Config())
-        elif data is not None:
-            config = yaml_load_typed(schema=Config, data=data, defaults=Config())
-        else:
-            config = Config()
-    except RuntimeError as e:  # unknown fields, wrong types
-        where = filename if filename is not None else "<yaml string>"
-        raise ConfigError(f"cannot load configuration from {where}: {e}") from e
-    return config.validate()
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"invalid configuration file {str(path)!r}: no such file") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"invalid configuration file {str(path)!r}: not a text (UTF-8 YAML) file") from None
+    except OSError as e:
+        raise ConfigError(f"invalid configuration file {str(path)!r}: {e.strerror}") from None
+
+
+def _load_typed(data: object, defaults: Config, where: str) -> Config:
+    """Parsed YAML data over ``defaults``: checked against the schema first (one-line errors naming the dotted
+    field), then loaded by Drake's ``yaml_load_typed``."""
+    try:
+        yaml_schema.check(data, Config)
+    except yaml_schema.SchemaError as e:
+        raise ConfigError(f"invalid configuration{where}: {e}") from None
+    if data is None or data == {}:
+        return yaml_load_typed(schema=Config, data=dump_config(defaults), defaults=Config())
+    try:
+        return yaml_load_typed(schema=Config, data=yaml.safe_dump(data), defaults=defaults)
+    except (RuntimeError, ValueError) as e:  # what the schema check could not foresee
+        raise ConfigError(f"invalid configuration{where}: {str(e).splitlines()[0]}") from None
+
+
+def load_config(filename: str | Path | None = None, data: str | None = None) -> Config:
+    """Load a :class:`Config` from a YAML file or string over the paper's defaults, and validate it.
+
+    Duplicate keys, unknown fields and values of the wrong type are refused with one line naming the field."""
+    if filename is not None:
+        text, where = _read_case_text(filename), f" in {filename}"
+    else:
+        text, where = (data or ""), ""
+    try:
+        parsed = yaml_schema.load_yaml(text)
+    except yaml_schema.SchemaError as e:
+        raise ConfigError(f"invalid configuration{where}: {e}") from None
+    return _load_typed(parsed, Config(), where).validate()
 
 
 def dump_config(config: Config) -> str:
@@ -450,30 +534,27 @@ def dump_config(config: Config) -> str:
 
 
 def replace(config: Config, **changes: object) -> Config:
-    """A deep copy of ``config`` with dotted-path changes, e.g. ``replace(c, **{"admittance.rho": 1.0})``."""
-    new = yaml_load_typed(schema=Config, data=dump_config(config), defaults=Config())
+    """A copy of ``config`` with dotted-path changes, e.g. ``replace(c, **{"admittance.rho": 1.0})``, typed and
+    validated like a YAML file (values may also be YAML text, as ``--set`` gives them)."""
+    nested: dict = {}
     for dotted, value in changes.items():
-        *parents, leaf = dotted.split(".")
-        obj = new
-        for i, p in enumerate(parents):
-            if not hasattr(obj, p) or p.startswith("_"):
-                raise ConfigError(f"unknown configuration section {'.'.join(parents[: i + 1])!r} in {dotted!r}")
-            obj = getattr(obj, p)
-        known = [f.name for f in dataclasses.fields(obj)] if dataclasses.is_dataclass(obj) else dir(obj)
-        if leaf not in known:
-            raise ConfigError(f"unknown configuration field {dotted!r}")
-        setattr(obj, leaf, value)
-    return new.validate()
+        try:
+            nested = yaml_schema.merge(nested, yaml_schema.nest(dotted, yaml_schema.plain(value)))
+        except yaml_schema.SchemaError as e:
+            raise ConfigError(f"invalid configuration: {e}") from None
+    base = yaml_load_typed(schema=Config, data=dump_config(config), defaults=Config())
+    return _load_typed(nested, base, "").validate()
 
 
 def parse_override(item: str) -> tuple[str, object]:
-    """``KEY=VALUE`` of ``--set``: a dotted configuration key and a YAML value."""
-    import yaml  # noqa: PLC0415
-
+    """``KEY=VALUE`` of ``--set``: a dotted configuration key and a YAML value (typed by :func:`replace`)."""
     if "=" not in item:
-        raise ConfigError(f"--set expects KEY=VALUE (dotted key, YAML value), got {item!r}")
+        raise ConfigError(f"invalid --set {item!r}: expected KEY=VALUE (a dotted key, a YAML value)")
     key, value = item.split("=", 1)
-    return key.strip(), yaml.safe_load(value)
+    try:
+        return key.strip(), yaml_schema.load_yaml(value)
+    except yaml_schema.SchemaError as e:
+        raise ConfigError(f"invalid --set {item!r}: {e}") from None
 
 
 def resolve_config(case: str | int, changes: dict[str, object] | None = None, overrides: list[str] = ()) -> Config:

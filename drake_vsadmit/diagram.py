@@ -1,8 +1,10 @@
 """The one builder: a validated :class:`Config` -> a Drake Diagram of Fig. 2, with loggers.
 
 Plant and surface (:func:`drake_vsadmit.robot.add_robot_and_surface`) + the control blocks
-(:func:`drake_vsadmit.control.AddVisionAdmittanceControl`) + one logger per signal of
-:mod:`drake_vsadmit.signals` at the control rate.
+(:func:`drake_vsadmit.control.AddVisionAdmittanceControl`) + the signals of :mod:`drake_vsadmit.signals`
+logged at the control rate: one C++ ``Multiplexer`` stacks every logged port into one vector and one
+``VectorLogSink`` records it (one publish event per tick instead of one per signal; the sink samples every port
+at the same instants as separate loggers did, before the discrete updates of t_k).
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.control import AddVisionAdmittanceControl, VisionAdmittanceControl
@@ -27,7 +29,10 @@ class BuiltDiagram:
     diagram: Diagram
     robot: RobotHandles
     control: VisionAdmittanceControl
-    loggers: dict[str, VectorLogSink] = field(default_factory=dict)
+    #: The one sink of every logged signal (None when built with ``log=False``).
+    log_sink: VectorLogSink | None = None
+    #: Logged signal key (and STATE_LOG) -> its rows in the sink's log data, in the order of the multiplexer.
+    log_rows: dict[str, slice] = field(default_factory=dict)
 
     @property
     def systems(self) -> dict[str, LeafSystem]:
@@ -52,14 +57,19 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
         config=config,
         n_W=robot.n_W,
     )
-    loggers: dict[str, VectorLogSink] = {}
+    sink, rows = None, {}
     if log:
-        T = config.control.period_s
         ports = {STATE_LOG: plant.get_state_output_port(robot.arm), **control.signal_ports()}
-        for key, port in ports.items():
-            sink = LogVectorOutput(port, builder, publish_period=T)
-            sink.set_name(f"log_{key}")
-            loggers[key] = sink
+        sizes = [port.size() for port in ports.values()]
+        mux = builder.AddSystem(Multiplexer(input_sizes=sizes))
+        mux.set_name("log_signals")
+        start = 0
+        for i, (key, port) in enumerate(ports.items()):
+            builder.Connect(port, mux.get_input_port(i))
+            rows[key] = slice(start, start + sizes[i])
+            start += sizes[i]
+        sink = LogVectorOutput(mux.get_output_port(0), builder, publish_period=config.control.period_s)
+        sink.set_name("log")
     diagram = builder.Build()
     diagram.set_name("vsadmit_" + config.controller)
-    return BuiltDiagram(diagram=diagram, robot=robot, control=control, loggers=loggers)
+    return BuiltDiagram(diagram=diagram, robot=robot, control=control, log_sink=sink, log_rows=rows)

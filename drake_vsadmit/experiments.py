@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from drake_vsadmit.config import Config, case_path, load_config, replace
+from drake_vsadmit.config import Config, ConfigError, case_path, load_config, replace
 from drake_vsadmit.fileio import json_safe, write_json_atomic
 from drake_vsadmit.runs import run_case, write_stability
 
@@ -108,9 +108,12 @@ def execute(spec: RunSpec, out_root: Path | None, plot: bool = True, stability: 
         if spec.seed:
             out_dir = out_dir / f"seed{spec.seed}"
     try:
-        record = run_case(config, out_dir, plot=plot and out_dir is not None, tag=spec.name)
+        # A batch owns its run folders: a rerun of the batch replaces them.
+        record = run_case(config, out_dir, plot=plot and out_dir is not None, tag=spec.name, overwrite=True)
     except Exception as e:  # reported, not hidden: the report says which run failed and why
         return RunOutcome(spec, {}, out_dir, error=f"{type(e).__name__}: {e}")
+    if not record.ok:  # its folder holds what it computed up to the failure
+        return RunOutcome(spec, record.metrics, out_dir, error=record.failure_message)
     report = None
     if stability and spec.controller == "ltasmc" and spec.seed == 0:
         from drake_vsadmit.stability import stability_report  # noqa: PLC0415
@@ -210,11 +213,17 @@ def save_outcomes(outcomes: list[RunOutcome], path: Path) -> None:
 
 def load_outcomes(path: Path) -> list[RunOutcome]:
     """The inverse of :func:`save_outcomes` (missing metrics, saved as null, come back as NaN)."""
-    outcomes = []
-    for row in json.loads(Path(path).read_text()):
-        spec_d = dict(row["spec"])
-        spec_d["changes"] = tuple(tuple(c) for c in spec_d["changes"])
-        metrics = {k: (math.nan if v is None else v) for k, v in row["metrics"].items()}
-        out_dir = None if row["out_dir"] is None else Path(row["out_dir"])
-        outcomes.append(RunOutcome(RunSpec(**spec_d), metrics, out_dir, row["stability"], row["error"]))
-    return outcomes
+    try:
+        rows = json.loads(Path(path).read_text())
+        return [_outcome_of(row) for row in rows]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as e:
+        raise ConfigError(f"invalid run record {str(path)!r}: missing or corrupt ({type(e).__name__}: {e})") from None
+
+
+def _outcome_of(row: dict) -> RunOutcome:
+    spec_d = dict(row["spec"])
+    spec_d["changes"] = tuple(tuple(c) for c in spec_d["changes"])
+    # null metrics (not reached, not covered) come back as NaN; non-numeric entries (status, warnings) as they are
+    metrics = {k: (math.nan if v is None else v) for k, v in row["metrics"].items()}
+    out_dir = None if row["out_dir"] is None else Path(row["out_dir"])
+    return RunOutcome(RunSpec(**spec_d), metrics, out_dir, row["stability"], row["error"])

@@ -148,16 +148,73 @@ def saturated_fraction(tau_cmd: np.ndarray, tau_min: np.ndarray, tau_max: np.nda
 
 
 def joint_limit_margin_rad(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
-    """Smallest distance of any joint to its URDF position limit over the run (negative: violated)."""
+    """Smallest distance of any joint to its URDF position limit over the run (negative: violated; NaN for no
+    samples)."""
+    if len(q) == 0:
+        return math.nan
     return float(np.min(np.minimum(q - lower, upper - q)))
+
+
+#: The metrics that need the run to cover the approach [0, hold_end_s], the steady window, the force phase.
+APPROACH_METRICS = (
+    "convergence_time_s",
+    "convergence_time_10mm_s",
+    "image_convergence_time_s",
+    "convergence_time_x_s",
+    "convergence_time_y_s",
+    "convergence_time_z_s",
+)
+STEADY_METRICS = (
+    "max_force_error_N",
+    "rms_force_error_N",
+    "max_tangential_error_m",
+    "rms_tangential_error_m",
+    "max_error_vs_reference_m",
+    "torque_total_variation_Nm_per_s",
+    "torque_power_above_50Hz_Nm2",
+    "steady_window_start_s",
+    "steady_window_end_s",
+)
+FORCE_PHASE_METRICS = ("final_force_error_N", "force_convergence_time_s")
+#: Key of metrics.json: metric -> why it is null (the run does not cover its window).
+NOT_COVERED_KEY = "not_covered"
+
+
+def uncovered_metrics(
+    t_end_s: float, config: Config, steady_window: tuple[float, float] = STEADY_WINDOW_S
+) -> dict[str, str]:
+    """Metric -> the reason it has no value, for the metrics whose window a run ending at ``t_end_s`` misses.
+
+    A time-to-converge over the approach [0, hold_end_s] needs the whole approach; the steady-window metrics need
+    the run to reach into the window (its end is clipped to the run); the force-phase metrics need the force
+    command to have started.  Not covered is not the same as "not reached" (NaN: covered, never converged).
+    """
+    half_tick = 0.5 * config.control.period_s
+    out: dict[str, str] = {}
+    approach_end = config.trajectory.hold_end_s
+    if t_end_s < approach_end - half_tick:
+        reason = f"the run ends at {t_end_s:g} s, before the approach window [0, {approach_end:g}] s ends"
+        out.update(dict.fromkeys(APPROACH_METRICS, reason))
+    if t_end_s <= steady_window[0] + half_tick:
+        reason = f"the run ends at {t_end_s:g} s, before the steady window starts at {steady_window[0]:g} s"
+        out.update(dict.fromkeys(STEADY_METRICS, reason))
+    force_start = config.trajectory.force_start_s
+    if t_end_s <= force_start + half_tick:
+        reason = f"the run ends at {t_end_s:g} s, before the force command starts at {force_start:g} s"
+        out.update(dict.fromkeys(FORCE_PHASE_METRICS, reason))
+    return out
 
 
 def compute_metrics(
     ts: dict[str, np.ndarray],
     config: Config,
     steady_window: tuple[float, float] = STEADY_WINDOW_S,
-) -> dict[str, float]:
-    """The metrics of ``vsadmit run``'s metrics.json (without the run statistics)."""
+) -> dict[str, object]:
+    """The metrics of ``vsadmit run``'s metrics.json (without the run statistics).
+
+    A metric whose window the run does not cover is None, and ``metrics[NOT_COVERED_KEY]`` says why
+    (:func:`uncovered_metrics`); NaN means covered but not reached (a settling time that never settles).
+    """
     t = ts["t"]
     approach = (0.0, config.trajectory.hold_end_s)
     e_pos = np.linalg.norm(ts["p_tool"] - ts["p_d"], axis=1)
@@ -197,7 +254,11 @@ def compute_metrics(
         "steady_window_end_s": float(min(steady_window[1], t[-1])),
     }
     T = config.control.period_s
-    return {k: round_to_tick(v, T) if METRICS[k].on_tick else v for k, v in metrics.items()}
+    metrics = {k: round_to_tick(v, T) if METRICS[k].on_tick else v for k, v in metrics.items()}
+    uncovered = uncovered_metrics(float(t[-1]), config, steady_window)
+    out: dict[str, object] = {k: (None if k in uncovered else v) for k, v in metrics.items()}
+    out[NOT_COVERED_KEY] = uncovered
+    return out
 
 
 FORCE_TOLERANCE_FRACTION = 0.05

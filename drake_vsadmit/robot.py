@@ -73,10 +73,31 @@ def quiet_joint_limit_warning() -> None:
 def add_arm(plant: MultibodyPlant, cfg: RobotConfig) -> ModelInstanceIndex:
     """Parse the arm's URDF into ``plant`` and weld its base frame to the world."""
     quiet_joint_limit_warning()
-    (instance,) = Parser(plant).AddModels(str(resolve_urdf(cfg.urdf)))
-    for name in (cfg.base_frame, cfg.tool_tip_frame, cfg.camera_frame):
+    path = resolve_urdf(cfg.urdf)
+    try:
+        instances = Parser(plant).AddModels(str(path))
+    except RuntimeError as e:  # Drake's parser: malformed XML, missing mesh, unknown element, ...
+        first = (str(e).strip().splitlines() or [""])[0]
+        where = f"invalid configuration: robot.urdf = {cfg.urdf!r}"
+        raise ConfigError(f"{where}: Drake cannot parse {path}: {first}") from None
+    if len(instances) != 1:
+        where = f"invalid configuration: robot.urdf = {cfg.urdf!r}"
+        raise ConfigError(f"{where}: {len(instances)} models; allowed: a URDF of one arm")
+    (instance,) = instances
+    for field_name, name in (
+        ("robot.base_frame", cfg.base_frame),
+        ("robot.tool_tip_frame", cfg.tool_tip_frame),
+        ("robot.camera_frame", cfg.camera_frame),
+    ):
         if not plant.HasFrameNamed(name, instance):
-            raise ConfigError(f"the URDF {cfg.urdf} has no frame named {name!r}")
+            raise ConfigError(
+                f"invalid configuration: {field_name} = {name!r}; the URDF {cfg.urdf} has no such frame"
+            )
+    if not plant.HasJointNamed(cfg.force_sensor_joint, instance):
+        raise ConfigError(
+            f"invalid configuration: robot.force_sensor_joint = {cfg.force_sensor_joint!r}; the URDF {cfg.urdf} has "
+            "no such joint (allowed: the fixed joint between flange and tool)"
+        )
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(cfg.base_frame, instance))
     return instance
 
@@ -84,9 +105,9 @@ def add_arm(plant: MultibodyPlant, cfg: RobotConfig) -> ModelInstanceIndex:
 def check_joint_count(plant: MultibodyPlant, cfg: RobotConfig) -> None:
     if plant.num_positions() != len(cfg.q0_rad) or plant.num_actuators() != plant.num_velocities():
         raise ConfigError(
-            f"robot.q0_rad has {len(cfg.q0_rad)} entries but the arm has {plant.num_positions()} positions "
-            f"and {plant.num_actuators()} actuators for {plant.num_velocities()} velocities (each joint needs "
-            "one actuator)"
+            f"invalid configuration: robot.q0_rad has {len(cfg.q0_rad)} entries but the arm has "
+            f"{plant.num_positions()} positions and {plant.num_actuators()} actuators for {plant.num_velocities()} "
+            "velocities (each joint needs one actuator)"
         )
 
 

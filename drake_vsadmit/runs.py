@@ -3,9 +3,10 @@
 A run folder holds:
 
 - ``config.yaml``: the resolved configuration (loadable with ``vsadmit run --case FILE``);
-- ``metrics.json``: the metrics of :func:`drake_vsadmit.metrics.compute_metrics` (names, labels and units in
-  :data:`drake_vsadmit.metrics.METRICS`) and the run statistics (wall and simulated time, integrator, steps),
-  non-finite values as ``null``;
+- ``metrics.json``: ``status`` ("ok" or "failed", with ``failure``: reason, time, block), the health
+  monitor's ``warnings``, the metrics of :func:`drake_vsadmit.metrics.compute_metrics` (names, labels and units
+  in :data:`drake_vsadmit.metrics.METRICS`; ``not_covered`` says why a metric is null) and the run statistics
+  (wall and simulated time, integrator, steps), non-finite values as ``null``;
 - ``timeseries.npz``: the logged signals, keys, units and sample instants in :mod:`drake_vsadmit.signals`
   (only when asked for: a batch saves the time series of its representative runs);
 - ``stability.json``: the stability check of LTASMC runs (:mod:`drake_vsadmit.stability`), where made;
@@ -19,12 +20,15 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
+import tempfile
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from drake_vsadmit.config import Config, dump_config, load_config
+from drake_vsadmit.config import Config, ConfigError, dump_config, load_config
 from drake_vsadmit.fileio import savez_atomic, write_json_atomic, write_text_atomic
 from drake_vsadmit.signals import TIMESERIES_KEYS
 
@@ -37,11 +41,59 @@ REPLAY_FILE = "replay.html"
 
 @dataclass
 class RunRecord:
-    """What one run produced: its configuration, metrics (with run statistics) and time series."""
+    """What one run produced: its configuration, metrics (with run statistics and status) and time series."""
 
     config: Config
     metrics: dict[str, object]
     timeseries: dict[str, np.ndarray]
+
+    @property
+    def ok(self) -> bool:
+        return self.metrics.get("status") == STATUS_OK
+
+    @property
+    def failure_message(self) -> str:
+        """One line: why the run failed (empty for a run that completed)."""
+        f = self.metrics.get("failure") or {}
+        return "" if self.ok else f"{f.get('system')} at t = {f.get('time_s', 0.0):.4f} s: {f.get('reason')}"
+
+
+#: ``metrics.json["status"]``: the run reached its end (and, with ``--strict``, raised no warning) or not.
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
+#: Files whose presence makes a folder a run folder (what ``--overwrite`` may clear).
+RUN_FOLDER_MARKERS = (CONFIG_FILE, METRICS_FILE, TIMESERIES_FILE)
+
+
+def prepare_out_dir(out_dir: Path, overwrite: bool = False) -> Path:
+    """Check an output folder before anything is simulated: a folder (or a new path) that is writable and empty.
+
+    An existing non-empty folder is refused unless ``overwrite``, which clears it first, and only if it is a run
+    folder (it holds config.yaml, metrics.json or timeseries.npz): ``--overwrite`` never empties another folder.
+    """
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(f"invalid --out {str(out_dir)!r}: it is a file; allowed: a folder (new or empty)")
+    if out_dir.is_dir() and any(out_dir.iterdir()):
+        if not overwrite:
+            raise ConfigError(
+                f"invalid --out {str(out_dir)!r}: the folder is not empty; allowed: a new or empty folder, or "
+                "--overwrite to replace the run in it"
+            )
+        if not any((out_dir / name).exists() for name in RUN_FOLDER_MARKERS):
+            raise ConfigError(
+                f"invalid --out {str(out_dir)!r}: --overwrite clears only a run folder (with {CONFIG_FILE} or "
+                f"{METRICS_FILE}), and this one is not"
+            )
+        for child in out_dir.iterdir():
+            shutil.rmtree(child) if child.is_dir() and not child.is_symlink() else child.unlink()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".write-test.", delete=True)
+        probe.close()
+    except OSError as e:
+        raise ConfigError(f"invalid --out {str(out_dir)!r}: cannot write there ({e.strerror})") from None
+    return out_dir
 
 
 def write_run(
@@ -76,14 +128,23 @@ def load_config_of(run_dir: Path) -> Config:
 
 def load_metrics(run_dir: Path) -> dict[str, object]:
     """metrics.json of a run folder, ``null`` values back as NaN."""
-    data = json.loads(_require(Path(run_dir), METRICS_FILE).read_text())
+    path = _require(Path(run_dir), METRICS_FILE)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"invalid run folder {str(run_dir)!r}: {METRICS_FILE} is corrupt ({e})") from None
     return {k: (math.nan if v is None else v) for k, v in data.items()}
 
 
 def load_timeseries(run_dir: Path) -> dict[str, np.ndarray]:
     """timeseries.npz of a run folder as a dict of arrays (keys as drake_vsadmit.signals lists them)."""
-    with np.load(_require(Path(run_dir), TIMESERIES_FILE)) as data:
-        return {k: data[k] for k in data.files}
+    path = _require(Path(run_dir), TIMESERIES_FILE)
+    try:
+        with np.load(path) as data:
+            return {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        what = f"{TIMESERIES_FILE} is truncated or corrupt ({e})"
+        raise ConfigError(f"invalid run folder {str(run_dir)!r}: {what}") from None
 
 
 def _require(run_dir: Path, name: str) -> Path:
@@ -93,20 +154,58 @@ def _require(run_dir: Path, name: str) -> Path:
     return path
 
 
-def run_case(config: Config, out_dir: Path | None = None, plot: bool = True, tag: str = "") -> RunRecord:
-    """Simulate ``config`` and, into ``out_dir`` (unless None), write its run folder and figures."""
-    from drake_vsadmit.metrics import compute_metrics  # noqa: PLC0415 (pydrake only when running)
+def run_case(
+    config: Config,
+    out_dir: Path | None = None,
+    plot: bool = True,
+    tag: str = "",
+    strict: bool = False,
+    overwrite: bool = False,
+) -> RunRecord:
+    """Simulate ``config`` and, into ``out_dir`` (unless None), write its run folder and figures.
+
+    The folder is checked before simulating (:func:`prepare_out_dir`).  A run that stops early (an error in a
+    block, a feature leaving the image, Ctrl-C) still writes its time series up to that moment and a
+    metrics.json with ``"status": "failed"`` and the reason, time and block; a completed run whose health
+    monitor (:mod:`drake_vsadmit.health`) warns is ``"ok"`` with its ``"warnings"``, or ``"failed"`` with
+    ``strict``.  Ctrl-C is re-raised after the folder is written.
+    """
+    from drake_vsadmit import health  # noqa: PLC0415 (pydrake only when running)
+    from drake_vsadmit.metrics import compute_metrics  # noqa: PLC0415
     from drake_vsadmit.simulate import run_simulation  # noqa: PLC0415
 
+    if out_dir is not None:
+        out_dir = prepare_out_dir(Path(out_dir), overwrite=overwrite)
+    warnings = health.before_run(config, config.simulation.duration_s)
     result = run_simulation(config)
     ts = result.timeseries
-    metrics: dict[str, object] = dict(compute_metrics(ts, config))
+    metrics: dict[str, object] = {"status": STATUS_OK}
+    if len(ts["t"]):
+        metrics.update(compute_metrics(ts, config))
+        warnings += health.after_run(ts, config, result.effort_limits_Nm)
     metrics.update(result.run_statistics())
     metrics.update(case=config.case, controller=config.controller, seed=config.seed, rho=config.admittance.rho)
+    metrics["warnings"] = [w.to_dict() for w in warnings]
+    if result.failure is not None:
+        f = result.failure
+        metrics["status"] = STATUS_FAILED
+        metrics["failure"] = {"reason": f.reason, "time_s": f.time_s, "system": f.system, "kind": f.kind}
+    elif strict and warnings:
+        metrics["status"] = STATUS_FAILED
+        w = warnings[0]
+        metrics["failure"] = {
+            "reason": f"--strict: {w.message}",
+            "time_s": result.sim_time_s,
+            "system": "health monitor",
+            "kind": w.code,
+        }
+    record = RunRecord(config=config, metrics=metrics, timeseries=ts)
     if out_dir is not None:
-        write_run(Path(out_dir), config, metrics, ts)
-        if plot:
+        write_run(out_dir, config, metrics, ts)
+        if plot and record.ok:
             from drake_vsadmit.plots import write_case_figures  # noqa: PLC0415
 
-            write_case_figures(ts, config, Path(out_dir), tag=tag)
-    return RunRecord(config=config, metrics=metrics, timeseries=ts)
+            write_case_figures(ts, config, out_dir, tag=tag)
+    if result.failure is not None and result.failure.interrupted:
+        raise KeyboardInterrupt
+    return record

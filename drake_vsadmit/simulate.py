@@ -14,6 +14,30 @@ from drake_vsadmit.metrics import joint_limit_margin_rad
 from drake_vsadmit.signals import MISSING_FILL
 
 
+@dataclass(frozen=True)
+class RunFailure:
+    """Why and where a run stopped before its end: a one-line reason, the simulated time, the block."""
+
+    reason: str
+    time_s: float
+    #: The diagram name of the block that raised ("simulator" when it is not one of ours, "user" for Ctrl-C).
+    system: str
+    kind: str
+
+    @property
+    def interrupted(self) -> bool:
+        return self.kind == "KeyboardInterrupt"
+
+
+def _failed_system(error: BaseException, built: BuiltDiagram) -> str:
+    """The block whose message this is: our systems start their messages with their class name."""
+    head = str(error).split(":", 1)[0].split(" at ", 1)[0].strip()
+    for name, system in built.systems.items():
+        if type(system).__name__ == head or name == head:
+            return name
+    return "simulator"
+
+
 @dataclass
 class SimulationResult:
     """Time series at the control rate plus run statistics."""
@@ -25,6 +49,10 @@ class SimulationResult:
     steps: int
     integrator: str
     stats: dict[str, float] = field(default_factory=dict)
+    #: None when the run reached its end.
+    failure: RunFailure | None = None
+    #: The arm's actuator effort limits from its URDF [Nm] (what the health monitor compares torques with).
+    effort_limits_Nm: np.ndarray | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -33,12 +61,16 @@ class SimulationResult:
     def run_statistics(self) -> dict[str, object]:
         """What ``metrics.json`` reports of the run itself (beside the metrics of its time series)."""
         sim = self.config.simulation.simulator
+        fixed = not sim.use_error_control
         return {
             "wall_time_s": self.wall_time_s,
             "sim_time_s": self.sim_time_s,
             "realtime_factor": self.realtime_factor,
             "integrator": self.integrator,
-            "accuracy": sim.accuracy,
+            # A fixed-step run has no accuracy: it is what max_step_size gives.
+            "integrator_fixed_step": fixed,
+            "accuracy": None if fixed else sim.accuracy,
+            "max_step_size_s": sim.max_step_size,
             "steps": self.steps,
             "joint_limit_margin_rad": self.stats["joint_limit_margin_rad"],
         }
@@ -65,16 +97,15 @@ def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
     does not have are filled as drake_vsadmit.signals.MISSING_FILL says."""
     out: dict[str, np.ndarray] = {}
     n = built.robot.plant.num_positions()
-    t = None
-    for key, sink in built.loggers.items():
-        log = sink.FindLog(context)
-        if t is None:
-            t = log.sample_times().copy()
-        data = log.data().T.copy()
+    log = built.log_sink.FindLog(context)
+    t = log.sample_times().copy()
+    data = log.data()  # (rows of every signal, N): one multiplexed sink (drake_vsadmit.diagram)
+    for key, rows in built.log_rows.items():
+        block = np.ascontiguousarray(data[rows].T)
         if key == STATE_LOG:
-            out["q"], out["v"] = data[:, :n], data[:, n:]
+            out["q"], out["v"] = np.ascontiguousarray(block[:, :n]), np.ascontiguousarray(block[:, n:])
         else:
-            out[key] = data[:, 0] if data.shape[1] == 1 else data
+            out[key] = block[:, 0].copy() if block.shape[1] == 1 else block
     out["t"] = t
     m = out["s"].shape[1]
     for key, (value, width) in MISSING_FILL.items():
@@ -102,16 +133,32 @@ def run_simulation(config: Config, duration_s: float | None = None) -> Simulatio
     config.validate()
     duration = config.simulation.duration_s if duration_s is None else float(duration_s)
     built = build_diagram(config)
-    simulator = make_simulator(built, config)
+    simulator = Simulator(built.diagram)
+    ApplySimulatorConfig(config.simulation.simulator, simulator)
+    _set_initial_state(built, simulator.get_mutable_context(), config)
+    failure = None
     start = time.perf_counter()
-    simulator.AdvanceTo(duration)
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(duration)
+    except KeyboardInterrupt:
+        t = simulator.get_context().get_time()
+        failure = RunFailure("interrupted (Ctrl-C)", t, "user", "KeyboardInterrupt")
+    except Exception as e:  # kept, not hidden: the run's folder says what stopped it, when and where
+        t = simulator.get_context().get_time()
+        reason = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        failure = RunFailure(reason, t, _failed_system(e, built), type(e).__name__)
     wall = time.perf_counter() - start
     context = simulator.get_context()
+    plant = built.robot.plant
+    effort = np.array([plant.get_joint_actuator(j).effort_limit() for j in plant.GetJointActuatorIndices()])
     ts = collect_timeseries(built, context)
     add_kinematics(built, ts)
     integrator = simulator.get_integrator()
     return SimulationResult(
         config=config,
+        failure=failure,
+        effort_limits_Nm=effort,
         timeseries=ts,
         wall_time_s=wall,
         sim_time_s=context.get_time(),

@@ -157,6 +157,7 @@ def test_dump_load_round_trip():
     c.saturation.enabled = True
     c.simulation.simulator.accuracy = 1e-6
     c.simulation.simulator.integration_scheme = "runge_kutta2"
+    c.simulation.simulator.use_error_control = False  # runge_kutta2 has no error estimate: fixed-step
     text = dump_config(c)
     back = load_config(data=text)
     assert as_plain(back) == as_plain(c)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from drake_vsadmit.config import case_path, load_config, replace
-from drake_vsadmit.metrics import compute_metrics
+from drake_vsadmit.metrics import NOT_COVERED_KEY, compute_metrics
 from drake_vsadmit.simulate import run_simulation
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -42,7 +42,9 @@ def test_signals_and_metrics_unchanged(reference, case, controller, seed):
         np.testing.assert_allclose(actual, expected, rtol=RTOL, atol=ATOL, equal_nan=True, err_msg=f"{name}: {key}")
     metrics = compute_metrics(result.timeseries, config)
     for key, value in INFO["metrics"][name].items():
-        if value is None:
-            assert not math.isfinite(metrics[key]), f"{name}: {key} = {metrics[key]}, recorded as not reached"
+        if metrics[key] is None:  # since issue 9, a metric whose window a 1 s run does not cover has no value
+            assert key in metrics[NOT_COVERED_KEY], f"{name}: {key} is None but not reported as not covered"
+        elif value is None:  # recorded as not reached
+            assert not math.isfinite(metrics[key]), f"{name}: {key} = {metrics[key]}"
         else:
             assert metrics[key] == pytest.approx(value, rel=RTOL, abs=ATOL), f"{name}: {key}"
