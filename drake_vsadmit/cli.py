@@ -39,7 +39,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = resolve_config(args.case, _changes(args), args.set or [])
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{config.case}_{config.controller}"
     prepare_out_dir(out, overwrite=args.overwrite)  # before simulating: a bad --out must not cost the run
-    record = run_case(config, out, plot=not args.no_plot, strict=args.strict, overwrite=args.overwrite)
+    if args.camera_video and config.camera.mode != "rendered":
+        raise ConfigError("invalid --camera-video: it records the rendered camera; add --set camera.mode=rendered")
+    meshcat = _start_meshcat() if args.meshcat else None
+    record = run_case(
+        config,
+        out,
+        plot=not args.no_plot,
+        strict=args.strict,
+        overwrite=args.overwrite,
+        meshcat=meshcat,
+        camera_video=args.camera_video,
+    )
     for w in record.metrics["warnings"]:
         print(f"vsadmit run: warning ({w['code']}): {w['message']}", file=sys.stderr)
     if not record.ok:
@@ -51,7 +62,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"wrote {write_replay(out, out / 'replay.html')}")
     print(metrics_table({out.name: record.metrics}))
     print(f"wrote {out}/metrics.json, timeseries.npz, config.yaml" + ("" if args.no_plot else " and figures"))
+    if args.camera_video:
+        print(f"wrote {out}/camera.gif (rendered frames, detected features as rings, desired as squares)")
+    if meshcat is not None and sys.stdin.isatty():
+        input(f"The run is shown at {meshcat.web_url()}; press Enter to close it. ")
     return 0
+
+
+def _start_meshcat():
+    """A Meshcat server on localhost for ``--meshcat`` (prints where to open it)."""
+    from pydrake.geometry import Meshcat, MeshcatParams  # noqa: PLC0415
+
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    print(f"vsadmit run: Meshcat is at {meshcat.web_url()} (open it in a browser on this machine)", flush=True)
+    return meshcat
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -230,6 +254,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-plot", action="store_true", help="skip the figures")
     run.add_argument("--replay", action="store_true", help="also write DIR/replay.html, a 3-D replay (Meshcat)")
+    run.add_argument(
+        "--meshcat", action="store_true", help="show the run live in Meshcat on localhost (arm, features, frustum)"
+    )
+    run.add_argument(
+        "--camera-video",
+        action="store_true",
+        help="write DIR/camera.gif: the rendered camera's frames with detected and desired features "
+        "(needs --set camera.mode=rendered)",
+    )
     run.set_defaults(func=cmd_run)
     replay = sub.add_parser(
         "replay",

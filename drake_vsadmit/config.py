@@ -17,6 +17,8 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from drake_vsadmit import resources, yaml_schema
 
 N_FEATURES = 8  # 4 image points, (u, v) each
+CAMERA_MODES = ("analytic", "rendered")
+DEPTH_SOURCES = ("depth_image", "kinematics")
 
 
 @dataclass(frozen=True)
@@ -78,10 +80,19 @@ class CameraConfig:
     focal_length_px: float = 1000.0
     principal_point_px: list[float] = field(default_factory=lambda: [512.0, 512.0])
     image_size_px: list[int] = field(default_factory=lambda: [1024, 1024])
-    #: Sampling period [s] (paper-notes 21: 1 kHz by default); measurements are held between samples.
+    #: "analytic": the four points projected exactly (paper-notes 21); "rendered": Drake's RgbdSensor renders
+    #: the scene (four coloured marker spheres at features_W_m) and a detector finds the markers in each image
+    #: (drake_vsadmit.rendered_camera; docs/modelling.md, "Rendered camera").
+    mode: str = "analytic"
+    #: Sampling period [s] (paper-notes 21: 1 kHz by default); measurements are held between samples.  For the
+    #: rendered camera, one frame per period (30-60 Hz is what cameras do; 1 kHz renders 1000 frames/s).
     sample_period_s: float = 1e-3
     #: Standard deviation of the Gaussian pixel noise [px] (paper-notes 15: 0.025 px in Case 3).
     pixel_noise_std_px: float = 0.0
+    #: Rendered camera only: where Z comes from, "depth_image" (the rendered depth at the centroid) or
+    #: "kinematics" (the camera pose, as the analytic sensor), and the marker spheres' radius [m].
+    depth_source: str = "depth_image"
+    marker_radius_m: float = 0.01
     #: The features A1..A4 in world [m], one [x, y, z] per point.
     features_W_m: list[list[float]] = field(
         default_factory=lambda: [
@@ -341,6 +352,11 @@ def _validate(c: Config) -> None:
     _positive("camera.focal_length_px", cam.focal_length_px)
     _vector("camera.principal_point_px", cam.principal_point_px, 2)
     _vector("camera.image_size_px", cam.image_size_px, 2, positive=True)
+    _require(cam.mode in CAMERA_MODES, "camera.mode", cam.mode, f"one of {list(CAMERA_MODES)}")
+    _require(
+        cam.depth_source in DEPTH_SOURCES, "camera.depth_source", cam.depth_source, f"one of {list(DEPTH_SOURCES)}"
+    )
+    _positive("camera.marker_radius_m", cam.marker_radius_m)
     _positive("camera.sample_period_s", cam.sample_period_s)
     _nonnegative("camera.pixel_noise_std_px", cam.pixel_noise_std_px)
     _require(

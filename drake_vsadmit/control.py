@@ -7,8 +7,10 @@ parameters (a :class:`~drake_vsadmit.config.Config`: its ``camera``, ``force_sen
 ``admittance``, ``auxiliary_dynamics``, controller section, ``control``, ``saturation`` and ``seed``; the
 ``robot``, ``surface`` and ``simulation`` sections are the caller's), adds
 
-    DesiredTrajectory, CameraFeatureSensor, ForceSensor, VisionAdmittanceReference,
-    [AuxiliaryDynamics], the controller (by name, :mod:`drake_vsadmit.controllers`), TorqueSaturation
+    DesiredTrajectory, CameraFeatureSensor (or, with ``camera.mode: rendered``, the rendered camera of
+    :mod:`drake_vsadmit.rendered_camera`: markers, renderer, RgbdSensor, FeatureDetector), ForceSensor,
+    VisionAdmittanceReference, [AuxiliaryDynamics], the controller (by name, :mod:`drake_vsadmit.controllers`),
+    TorqueSaturation
 
 connects them to each other and to the plant (sensors from the plant's output ports, the saturated torque
 to the arm's actuation input) and returns a :class:`VisionAdmittanceControl` with the systems and the ports
@@ -21,12 +23,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, Joint, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, OutputPort
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.controllers import build_controller
+from drake_vsadmit.rendered_camera import AddRenderedFeatureCamera, RenderedCameraParams, RenderedFeatureCamera
 from drake_vsadmit.robot import ArmModel, intrinsics_of
 from drake_vsadmit.systems import (
     AuxiliaryDynamics,
@@ -56,6 +60,7 @@ SIGNAL_SOURCES: dict[str, tuple[str, str]] = {
     "r": ("controller", "r"),
     "e_c": ("controller", "e_c"),
     "xi": ("auxiliary_dynamics", "xi"),
+    "valid": ("camera", "valid"),
 }
 
 
@@ -64,7 +69,8 @@ class VisionAdmittanceControl:
     """The blocks that :func:`AddVisionAdmittanceControl` added (already connected), and their ports."""
 
     desired_trajectory: DesiredTrajectory
-    camera: CameraFeatureSensor
+    #: The feature source: the analytic CameraFeatureSensor, or the rendered camera's FeatureDetector.
+    camera: LeafSystem
     force_sensor: ForceSensor
     reference: VisionAdmittanceReference
     auxiliary_dynamics: AuxiliaryDynamics | None
@@ -72,6 +78,8 @@ class VisionAdmittanceControl:
     torque_saturation: TorqueSaturation
     #: The controller's own model of the arm (its M̂, J_s, ...), separate from the simulated plant.
     model: ArmModel
+    #: With ``camera.mode: rendered``: the renderer, RgbdSensor and detector (their images for videos).
+    rendered_camera: RenderedFeatureCamera | None = None
 
     @property
     def systems(self) -> dict[str, LeafSystem]:
@@ -119,6 +127,7 @@ def AddVisionAdmittanceControl(
     n_W: np.ndarray = (0.0, 0.0, 1.0),
     q0_rad: np.ndarray | None = None,
     connect_actuation: bool = True,
+    scene_graph: SceneGraph | None = None,
 ) -> VisionAdmittanceControl:
     """Add the paper's control blocks for the arm ``arm`` of the finalized, continuous ``plant`` in ``builder``.
 
@@ -134,6 +143,7 @@ def AddVisionAdmittanceControl(
         q0_rad: the joint positions whose tool orientation and camera mount the task holds (paper-notes 13);
             default ``config.robot.q0_rad``.
         connect_actuation: connect the saturated torque to the arm's actuation input port.
+        scene_graph: the plant's SceneGraph; needed for ``camera.mode: rendered`` (the camera renders it).
     """
     config.validate()
     n_W = np.asarray(n_W, dtype=float)
@@ -154,19 +164,37 @@ def AddVisionAdmittanceControl(
         DesiredTrajectory(cfg=config.trajectory, R_WT=R_WT, X_TC=X_TC, p_WA=p_WA, intrinsics=intrinsics),
     )
     cam = config.camera
-    camera = _add(
-        builder,
-        "camera_feature_sensor",
-        CameraFeatureSensor(
-            body_index=int(camera_frame.body().index()),
-            X_BC=camera_frame.GetFixedPoseInBodyFrame(),
+    rendered = None
+    if cam.mode == "rendered":
+        if scene_graph is None:
+            raise ValueError("AddVisionAdmittanceControl: camera.mode 'rendered' needs the plant's scene_graph")
+        rendered = AddRenderedFeatureCamera(
+            builder,
+            plant=plant,
+            scene_graph=scene_graph,
+            camera_frame=camera_frame,
             p_WA=p_WA,
             intrinsics=intrinsics,
-            period_s=cam.sample_period_s,
-            noise_std_px=cam.pixel_noise_std_px,
-            seed=config.seed,
-        ),
-    )
+            params=RenderedCameraParams(
+                period_s=cam.sample_period_s, marker_radius_m=cam.marker_radius_m, depth_source=cam.depth_source
+            ),
+        )
+        camera = rendered.detector
+        camera.set_name("camera_feature_detector")
+    else:
+        camera = _add(
+            builder,
+            "camera_feature_sensor",
+            CameraFeatureSensor(
+                body_index=int(camera_frame.body().index()),
+                X_BC=camera_frame.GetFixedPoseInBodyFrame(),
+                p_WA=p_WA,
+                intrinsics=intrinsics,
+                period_s=cam.sample_period_s,
+                noise_std_px=cam.pixel_noise_std_px,
+                seed=config.seed,
+            ),
+        )
     tool = force_sensor_joint.child_body()
     tool_inertia = tool.default_spatial_inertia()
     force = _add(
@@ -222,7 +250,8 @@ def AddVisionAdmittanceControl(
         adm = _add(builder, "auxiliary_dynamics", AuxiliaryDynamics(h1=ad.h1, h2=ad.h2, num_joints=n, period_s=T))
 
     connect = builder.Connect
-    connect(plant.get_body_poses_output_port(), camera.GetInputPort("body_poses"))
+    if rendered is None:  # the rendered camera's detector is connected by AddRenderedFeatureCamera
+        connect(plant.get_body_poses_output_port(), camera.GetInputPort("body_poses"))
     connect(plant.get_reaction_forces_output_port(), force.GetInputPort("reaction_forces"))
     connect(plant.get_body_poses_output_port(), force.GetInputPort("body_poses"))
     connect(plant.get_body_spatial_velocities_output_port(), force.GetInputPort("body_spatial_velocities"))
@@ -254,6 +283,7 @@ def AddVisionAdmittanceControl(
     return VisionAdmittanceControl(
         desired_trajectory=desired,
         camera=camera,
+        rendered_camera=rendered,
         force_sensor=force,
         reference=reference,
         auxiliary_dynamics=adm,

@@ -11,11 +11,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer, VectorLogSink
 
+from drake_vsadmit.camera_video import CameraFrameRecorder
 from drake_vsadmit.config import Config
 from drake_vsadmit.control import AddVisionAdmittanceControl, VisionAdmittanceControl
+from drake_vsadmit.live_view import AddCameraVideo, AddLiveView
 from drake_vsadmit.robot import ArmModel, RobotHandles, add_robot_and_surface
 
 #: The logger of the plant's arm state, split into q and v by drake_vsadmit.simulate.collect_timeseries.
@@ -33,6 +36,8 @@ class BuiltDiagram:
     log_sink: VectorLogSink | None = None
     #: Logged signal key (and STATE_LOG) -> its rows in the sink's log data, in the order of the multiplexer.
     log_rows: dict[str, slice] = field(default_factory=dict)
+    #: The rendered camera's frame recorder (``camera_video=True``).
+    recorder: CameraFrameRecorder | None = None
 
     @property
     def systems(self) -> dict[str, LeafSystem]:
@@ -40,8 +45,13 @@ class BuiltDiagram:
         return self.control.systems
 
 
-def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
-    """Assemble plant, sensors, reference generator, ADM, controller and saturation as in the paper's Fig. 2."""
+def build_diagram(
+    config: Config, log: bool = True, meshcat: Meshcat | None = None, camera_video: bool = False
+) -> BuiltDiagram:
+    """Assemble plant, sensors, reference generator, ADM, controller and saturation as in the paper's Fig. 2.
+
+    ``meshcat``: also show the run live there (:func:`drake_vsadmit.live_view.AddLiveView`); ``camera_video``:
+    also record the rendered camera's frames (:func:`drake_vsadmit.live_view.AddCameraVideo`)."""
     config.validate()
     builder = DiagramBuilder()
     robot = add_robot_and_surface(builder, config)
@@ -56,6 +66,7 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
         controller_model=ArmModel.from_config(config),
         config=config,
         n_W=robot.n_W,
+        scene_graph=robot.scene_graph,
     )
     sink, rows = None, {}
     if log:
@@ -70,6 +81,11 @@ def build_diagram(config: Config, log: bool = True) -> BuiltDiagram:
             start += sizes[i]
         sink = LogVectorOutput(mux.get_output_port(0), builder, publish_period=config.control.period_s)
         sink.set_name("log")
+    recorder = AddCameraVideo(builder, control=control, config=config) if camera_video else None
+    if meshcat is not None:
+        AddLiveView(builder, meshcat=meshcat, robot=robot, config=config)
     diagram = builder.Build()
     diagram.set_name("vsadmit_" + config.controller)
-    return BuiltDiagram(diagram=diagram, robot=robot, control=control, log_sink=sink, log_rows=rows)
+    return BuiltDiagram(
+        diagram=diagram, robot=robot, control=control, log_sink=sink, log_rows=rows, recorder=recorder
+    )

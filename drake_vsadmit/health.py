@@ -4,14 +4,15 @@ Pure functions of a run's configuration and time series.  Each finding is a :cla
 ``code`` and a one-line message; ``metrics.json`` lists them under ``"warnings"``, the terminal prints them,
 and ``--strict`` turns them into a failed run.  The thresholds are stated here, once:
 
-- ``torque_beyond_limits``: the commanded torque exceeds TORQUE_LIMIT_FACTOR times the saturation limit (or,
-  without saturation, the actuators' URDF effort limit): the controller asks for what no actuator gives.
+- ``torque_beyond_limits``: the commanded torque exceeds TORQUE_LIMIT_FACTOR times the saturation limit, or,
+  without saturation, the actuators' URDF effort limit itself: the controller asks for what no actuator gives.
 - ``features_left_image``: the true projection of a feature (from the logged camera pose) left the image while
   the controller still flew on an older frame (a camera slower than the motion).
 - ``no_contact_in_force_phase``: after the force command started (plus FORCE_SETTLE_S), the tool touched the
   surface in fewer than MIN_CONTACT_FRACTION of the samples.
 - ``force_spikes``: the contact force exceeded FORCE_SPIKE_FACTOR times the force command.
 - ``sensor_period_longer_than_run``: a camera or force-sensor period longer than the run: one sample for all.
+- ``pixel_noise_not_applied``: pixel noise configured for the rendered camera, whose noise is its detector's.
 """
 
 from __future__ import annotations
@@ -41,6 +42,15 @@ class HealthWarning:
 def before_run(config: Config, duration_s: float) -> list[HealthWarning]:
     """What the configuration alone says is meaningless for a run of ``duration_s``."""
     out = []
+    cam = config.camera
+    if cam.mode == "rendered" and cam.pixel_noise_std_px > 0:
+        out.append(
+            HealthWarning(
+                "pixel_noise_not_applied",
+                f"camera.pixel_noise_std_px = {cam.pixel_noise_std_px:g} px is not applied to the rendered camera "
+                "(its noise is the detector's own error)",
+            )
+        )
     for name, period in (
         ("camera.sample_period_s", config.camera.sample_period_s),
         ("force_sensor.sample_period_s", config.force_sensor.sample_period_s),
@@ -64,7 +74,8 @@ def after_run(ts: dict[str, np.ndarray], config: Config, effort_limit_Nm: np.nda
     tau = np.abs(ts["tau_cmd"])
     sat = config.saturation
     limit = np.abs(np.asarray(sat.tau_max_Nm if sat.enabled else effort_limit_Nm, dtype=float))
-    worst = np.max(tau / (TORQUE_LIMIT_FACTOR * limit), axis=0) if np.all(limit > 0) else np.zeros(1)
+    factor = TORQUE_LIMIT_FACTOR if sat.enabled else 1.0
+    worst = np.max(tau / (factor * limit), axis=0) if np.all(limit > 0) else np.zeros(1)
     if np.any(worst > 1.0):
         j = int(np.argmax(worst))
         k = int(np.argmax(tau[:, j]))
@@ -72,8 +83,8 @@ def after_run(ts: dict[str, np.ndarray], config: Config, effort_limit_Nm: np.nda
         out.append(
             HealthWarning(
                 "torque_beyond_limits",
-                f"the commanded torque of joint {j + 1} reached {tau[k, j]:.4g} Nm at t = {t[k]:.3f} s, more than "
-                f"{TORQUE_LIMIT_FACTOR:g} x its {what} {limit[j]:g} Nm",
+                f"the commanded torque of joint {j + 1} reached {tau[k, j]:.0f} Nm at t = {t[k]:.3f} s, more than "
+                f"{factor:g} x its {what} {limit[j]:g} Nm",
             )
         )
     left = _features_outside_image(ts, config)

@@ -46,8 +46,11 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_vsadmit.geometry.camera import frustum_segments
 from drake_vsadmit.robot import add_robot_and_surface
 from drake_vsadmit.runs import TIMESERIES_FILE, load_config_of, load_timeseries
+
+__all__ = ["frame_indices", "frustum_segments", "recording_times", "write_replay"]
 
 #: Meshcat scene-tree prefix of everything this module draws besides the plant's geometry.
 PREFIX = "replay"
@@ -55,21 +58,6 @@ PREFIX = "replay"
 CDN_URLS = ("https://cdn.jsdelivr.net/npm/@webxr-input-profiles/assets@1.0/dist/profiles",)
 #: At most this many vertices per drawn path (the 1 kHz logs are decimated).
 MAX_PATH_POINTS = 4000
-
-
-def frustum_segments(focal_length_px: float, principal_point_px, image_size_px, depth_m: float):
-    """Start and end points (3 x 8 each, camera frame C: +z optical axis, +x right, +y down) of the eight
-    edges of the viewing pyramid: four from the optical centre to the image corners at depth ``depth_m``,
-    four around the base."""
-    f = float(focal_length_px)
-    cx, cy = (float(c) for c in principal_point_px)
-    w, h = (float(s) for s in image_size_px)
-    d = float(depth_m)
-    corners = np.array([[(u - cx) / f * d, (v - cy) / f * d, d] for u, v in ((0, 0), (w, 0), (w, h), (0, h))]).T
-    apex = np.zeros((3, 4))
-    start = np.hstack((apex, corners))
-    end = np.hstack((corners, np.roll(corners, -1, axis=1)))
-    return start, end
 
 
 def frame_indices(t: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:

@@ -37,6 +37,8 @@ METRICS_FILE = "metrics.json"
 TIMESERIES_FILE = "timeseries.npz"
 STABILITY_FILE = "stability.json"
 REPLAY_FILE = "replay.html"
+#: The rendered camera's frames with detected (rings) and desired (squares) features, ``--camera-video``.
+CAMERA_VIDEO_FILE = "camera.gif"
 
 
 @dataclass
@@ -161,6 +163,8 @@ def run_case(
     tag: str = "",
     strict: bool = False,
     overwrite: bool = False,
+    meshcat: object | None = None,
+    camera_video: bool = False,
 ) -> RunRecord:
     """Simulate ``config`` and, into ``out_dir`` (unless None), write its run folder and figures.
 
@@ -168,7 +172,8 @@ def run_case(
     block, a feature leaving the image, Ctrl-C) still writes its time series up to that moment and a
     metrics.json with ``"status": "failed"`` and the reason, time and block; a completed run whose health
     monitor (:mod:`drake_vsadmit.health`) warns is ``"ok"`` with its ``"warnings"``, or ``"failed"`` with
-    ``strict``.  Ctrl-C is re-raised after the folder is written.
+    ``strict``.  Ctrl-C is re-raised after the folder is written.  ``meshcat``: a ``pydrake.geometry.Meshcat``
+    to show the run in live; ``camera_video``: write the rendered camera's frames to CAMERA_VIDEO_FILE.
     """
     from drake_vsadmit import health  # noqa: PLC0415 (pydrake only when running)
     from drake_vsadmit.metrics import compute_metrics  # noqa: PLC0415
@@ -177,7 +182,7 @@ def run_case(
     if out_dir is not None:
         out_dir = prepare_out_dir(Path(out_dir), overwrite=overwrite)
     warnings = health.before_run(config, config.simulation.duration_s)
-    result = run_simulation(config)
+    result = run_simulation(config, meshcat=meshcat, camera_video=camera_video)
     ts = result.timeseries
     metrics: dict[str, object] = {"status": STATUS_OK}
     if len(ts["t"]):
@@ -202,6 +207,8 @@ def run_case(
     record = RunRecord(config=config, metrics=metrics, timeseries=ts)
     if out_dir is not None:
         write_run(out_dir, config, metrics, ts)
+        if result.camera_frames is not None and result.camera_frames.num_frames:
+            result.camera_frames.write(out_dir / CAMERA_VIDEO_FILE)
         if plot and record.ok:
             from drake_vsadmit.plots import write_case_figures  # noqa: PLC0415
 

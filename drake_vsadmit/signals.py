@@ -5,7 +5,9 @@ Every signal is logged at the control rate (1 kHz by default) by a Drake logger 
 
 **Sample instants.**  Drake's loggers publish at t_k *before* the discrete updates of the same instant.  So a
 signal that is the *state* of a discrete block (sensor samples, controller outputs: everything computed in an
-update) holds at row k the value that block computed at its update at t_{k-1} ("computed at t_{k-1}"), while
+update) holds at row k the value that block computed at its last update before t_k ("computed at t_{k-1}":
+for the 1 kHz blocks exactly t_{k-1}; a slower camera, e.g. 30 Hz, samples on its own clock n·T_cam, and row k
+holds its last frame taken before t_k), while
 the plant's state, the time-driven desired trajectory and the reference generator's outputs (computed from
 its state and the desired trajectory at t_k) hold the value at t_k.  The first row (t = 0) of a
 "t_{k-1}" signal holds the initialization value (the sensors sample at initialization, the controller holds
@@ -58,6 +60,7 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("xi", "px", "(2m,)", AT_T_K_MINUS_1, "auxiliary-dynamics state [ξ′₁; ξ′₂] (zeros without the ADM)"),
     Signal("r", "px/s", "(m,)", AT_T_K_MINUS_1, "sliding variable r = ė_c + Λ e_c (NaN for PVFC)"),
     Signal("e_c", "px", "(m,)", AT_T_K_MINUS_1, "feature error the law drives to zero (e_c; s - s_d for PVFC)"),
+    Signal("valid", "1", "(N,)", AT_T_K_MINUS_1, "1 where the feature was seen in the frame s holds, else 0"),
 )
 
 #: The keys of ``timeseries.npz`` in file order.
@@ -66,7 +69,12 @@ TIMESERIES_KEYS: tuple[str, ...] = tuple(s.key for s in SIGNALS)
 SIGNAL: dict[str, Signal] = {s.key: s for s in SIGNALS}
 #: Signals that no logger records: computed from the logged q by forward kinematics after the run.
 KINEMATIC_KEYS = ("p_tool", "X_WC")
-#: Signals a controller may not have -> (the value a run stores for them then, row width in features m): the
-#: ADM state is identically zero without the ADM; k and r are undefined (NaN) for a law without a sliding
-#: variable.
-MISSING_FILL: dict[str, tuple[float, int]] = {"xi": (0.0, 2), "k": (float("nan"), 1), "r": (float("nan"), 1)}
+#: Signals a block may not have -> (the value a run stores for them then, row width as a multiple of the number
+#: of features m): the ADM state is identically zero without the ADM; k and r are undefined (NaN) for a law
+#: without a sliding variable; a camera without a validity output sees every feature.
+MISSING_FILL: dict[str, tuple[float, float]] = {
+    "xi": (0.0, 2.0),
+    "k": (float("nan"), 1.0),
+    "r": (float("nan"), 1.0),
+    "valid": (1.0, 0.5),
+}

@@ -6,8 +6,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+from drake_vsadmit.camera_video import CameraFrameRecorder
 from drake_vsadmit.config import Config
 from drake_vsadmit.diagram import STATE_LOG, BuiltDiagram, build_diagram
 from drake_vsadmit.metrics import joint_limit_margin_rad
@@ -53,6 +55,8 @@ class SimulationResult:
     failure: RunFailure | None = None
     #: The arm's actuator effort limits from its URDF [Nm] (what the health monitor compares torques with).
     effort_limits_Nm: np.ndarray | None = None
+    #: The rendered camera's recorded frames (run_simulation(..., camera_video=True)).
+    camera_frames: CameraFrameRecorder | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -109,7 +113,7 @@ def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
     out["t"] = t
     m = out["s"].shape[1]
     for key, (value, width) in MISSING_FILL.items():
-        out.setdefault(key, np.full((len(t), width * m), value))
+        out.setdefault(key, np.full((len(t), round(width * m)), value))
     return out
 
 
@@ -128,11 +132,16 @@ def add_kinematics(built: BuiltDiagram, ts: dict[str, np.ndarray]) -> None:
     ts["X_WC"] = X_WC
 
 
-def run_simulation(config: Config, duration_s: float | None = None) -> SimulationResult:
-    """Build the diagram for ``config``, simulate ``duration_s`` (default: the configured duration)."""
+def run_simulation(
+    config: Config, duration_s: float | None = None, meshcat: Meshcat | None = None, camera_video: bool = False
+) -> SimulationResult:
+    """Build the diagram for ``config``, simulate ``duration_s`` (default: the configured duration).
+
+    ``meshcat``: show the run live there; ``camera_video``: record the rendered camera's frames
+    (``SimulationResult.camera_frames``)."""
     config.validate()
     duration = config.simulation.duration_s if duration_s is None else float(duration_s)
-    built = build_diagram(config)
+    built = build_diagram(config, meshcat=meshcat, camera_video=camera_video)
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(config.simulation.simulator, simulator)
     _set_initial_state(built, simulator.get_mutable_context(), config)
@@ -159,6 +168,7 @@ def run_simulation(config: Config, duration_s: float | None = None) -> Simulatio
         config=config,
         failure=failure,
         effort_limits_Nm=effort,
+        camera_frames=built.recorder,
         timeseries=ts,
         wall_time_s=wall,
         sim_time_s=context.get_time(),

@@ -21,6 +21,8 @@ from drake_vsadmit.simulate import run_simulation
 DATA = Path(__file__).resolve().parent / "data"
 INFO = json.loads((DATA / "reference_signals.json").read_text())
 RTOL = ATOL = 1e-9
+#: Signals logged since the recording (compared with what they must be for these runs below).
+SIGNALS_ADDED_SINCE = {"valid"}
 
 
 @pytest.fixture(scope="module")
@@ -35,11 +37,12 @@ def test_signals_and_metrics_unchanged(reference, case, controller, seed):
     result = run_simulation(config, duration_s=INFO["duration_s"])
     name = f"{case}/{controller}/seed{seed}"
     keys = [k.removeprefix(name + "/") for k in reference if k.startswith(name + "/")]
-    assert sorted(keys) == sorted(result.timeseries), "the set of logged signals changed"
+    assert set(keys) | SIGNALS_ADDED_SINCE == set(result.timeseries), "the set of logged signals changed"
     for key in keys:
         expected = reference[f"{name}/{key}"]
         actual = np.asarray(result.timeseries[key])[:: INFO["decimate"]]
         np.testing.assert_allclose(actual, expected, rtol=RTOL, atol=ATOL, equal_nan=True, err_msg=f"{name}: {key}")
+    np.testing.assert_array_equal(result.timeseries["valid"], 1.0)  # the analytic camera sees every feature
     metrics = compute_metrics(result.timeseries, config)
     for key, value in INFO["metrics"][name].items():
         if metrics[key] is None:  # since issue 9, a metric whose window a 1 s run does not cover has no value

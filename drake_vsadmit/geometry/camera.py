@@ -170,3 +170,18 @@ def visibility_violations(
                 f"[{margin_px:g}, {intrinsics.height_px - margin_px:g}]"
             )
     return problems
+
+
+def frustum_segments(focal_length_px: float, principal_point_px, image_size_px, depth_m: float):
+    """Start and end points (3 x 8 each, camera frame C: +z optical axis, +x right, +y down) of the eight
+    edges of the viewing pyramid: four from the optical centre to the image corners at depth ``depth_m``,
+    four around the base."""
+    f = float(focal_length_px)
+    cx, cy = (float(c) for c in principal_point_px)
+    w, h = (float(s) for s in image_size_px)
+    d = float(depth_m)
+    corners = np.array([[(u - cx) / f * d, (v - cy) / f * d, d] for u, v in ((0, 0), (w, 0), (w, h), (0, h))]).T
+    apex = np.zeros((3, 4))
+    start = np.hstack((apex, corners))
+    end = np.hstack((corners, np.roll(corners, -1, axis=1)))
+    return start, end
