@@ -87,6 +87,9 @@ class CameraConfig:
     #: Sampling period [s] (paper-notes 21: 1 kHz by default); measurements are held between samples.  For the
     #: rendered camera, one frame per period (30-60 Hz is what cameras do; 1 kHz renders 1000 frames/s).
     sample_period_s: float = 1e-3
+    #: Latency [s] from taking a frame to the controller having it: a frame taken at t is delivered at the first
+    #: control tick at or after t + latency_s (docs/modelling.md, "Sampling and latency"); 0: the next tick.
+    latency_s: float = 0.0
     #: Standard deviation of the Gaussian pixel noise [px] (paper-notes 15: 0.025 px in Case 3).
     pixel_noise_std_px: float = 0.0
     #: Rendered camera only: where Z comes from, "depth_image" (the rendered depth at the centroid) or
@@ -165,6 +168,10 @@ class AdmittanceConfig:
     """
 
     rho: float = 200.0
+    #: The controller's model of the environment stiffness K_e [N/m]: K_a = model_stiffness_N_per_m / rho.  The
+    #: paper's K_e = 1e4, the same as surface.stiffness_N_per_m by default; set apart, a study changes the surface
+    #: and keeps the controller's model (a stiffness mismatch).
+    model_stiffness_N_per_m: float = 1.0e4
     damping_N_s_per_m: float = 10.0
     inertia_kg: float = 0.1
     k_p: float = 0.02
@@ -223,6 +230,33 @@ class ControlConfig:
     period_s: float = 1e-3
     #: Relative inertia error of the controllers' model: M_hat = M + delta * diag(M) (eq. 54; 0.05 in Case 3).
     inertia_uncertainty: float = 0.0
+    #: The camera counts as lost when the frame the controller holds is older than this [s], or fewer than
+    #: min_features features are valid; the controller then follows the camera-loss policy
+    #: (docs/modelling.md, "Faults"), and returns to the feature law when fresh frames come back.
+    camera_timeout_s: float = 0.1
+    min_features: int = 3
+
+
+@dataclass
+class FaultsConfig:
+    """Faults a real cell has (docs/modelling.md, "Faults"): all off by default, each drawn from ``seed``.
+
+    Windows are [start_s, duration_s] in simulated time; features are numbered 1..N as A1..AN.
+    """
+
+    #: Probability that a camera frame is lost (per frame, independent, from the seed): no new frame arrives.
+    camera_drop_probability: float = 0.0
+    #: The camera delivers no frame in these windows [[start_s, duration_s], ...].
+    camera_outages_s: list[list[float]] = field(default_factory=list)
+    #: Feature k is hidden in a window: [[k, start_s, duration_s], ...] (the camera reports it invalid).
+    occlusions: list[list[float]] = field(default_factory=list)
+    #: The force sensor reads F + bias + drift * t [N] (an uncalibrated, drifting sensor).
+    force_bias_N: float = 0.0
+    force_drift_N_per_s: float = 0.0
+    #: The force sensor delivers no sample in these windows (it holds the last one and reports it invalid).
+    force_dropouts_s: list[list[float]] = field(default_factory=list)
+    #: Each joint gives this fraction of the torque it is sent (a weak actuator); [] for all 1.
+    joint_torque_scale: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -279,6 +313,7 @@ class Config:
     pvfc: PVFCConfig = field(default_factory=PVFCConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     saturation: SaturationConfig = field(default_factory=SaturationConfig)
+    faults: FaultsConfig = field(default_factory=FaultsConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
 
     def validate(self) -> "Config":
@@ -287,8 +322,8 @@ class Config:
         return self
 
     def admittance_stiffness_N_per_m(self) -> float:
-        """K_a = K_e / rho."""
-        return self.surface.stiffness_N_per_m / self.admittance.rho
+        """K_a = K_e / rho, with K_e the controller's model of the environment (admittance.model_stiffness_N_per_m)."""
+        return self.admittance.model_stiffness_N_per_m / self.admittance.rho
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -358,6 +393,7 @@ def _validate(c: Config) -> None:
     )
     _positive("camera.marker_radius_m", cam.marker_radius_m)
     _positive("camera.sample_period_s", cam.sample_period_s)
+    _nonnegative("camera.latency_s", cam.latency_s)
     _nonnegative("camera.pixel_noise_std_px", cam.pixel_noise_std_px)
     _require(
         len(cam.features_W_m) == N_FEATURES // 2,
@@ -409,6 +445,7 @@ def _validate(c: Config) -> None:
     _nonnegative("trajectory.force_start_s", t.force_start_s)
     a = c.admittance
     _positive("admittance.rho", a.rho)
+    _positive("admittance.model_stiffness_N_per_m", a.model_stiffness_N_per_m)
     _positive("admittance.damping_N_s_per_m", a.damping_N_s_per_m)
     _positive("admittance.inertia_kg", a.inertia_kg)
     _nonnegative("admittance.k_p", a.k_p)
@@ -448,6 +485,15 @@ def _validate(c: Config) -> None:
     for i, (lo, hi) in enumerate(zip(sat.tau_min_Nm, sat.tau_max_Nm, strict=True)):
         _require(lo < hi, f"saturation.tau_min_Nm[{i}]", lo, f"a number < saturation.tau_max_Nm[{i}] = {hi}")
     _nonnegative("saturation.disturbance_fraction", sat.disturbance_fraction)
+    _positive("control.camera_timeout_s", c.control.camera_timeout_s)
+    n_points = len(cam.features_W_m)
+    _require(
+        isinstance(c.control.min_features, int) and 1 <= c.control.min_features <= n_points,
+        "control.min_features",
+        c.control.min_features,
+        f"an integer in [1, {n_points}] (3 points, 6 rows of J_s, are needed for a 6-joint arm)",
+    )
+    _validate_faults(c.faults, n_points, len(r.q0_rad))
     _positive("simulation.duration_s", c.simulation.duration_s)
     sim = c.simulation.simulator
     _require(
@@ -473,6 +519,35 @@ def _validate(c: Config) -> None:
         sim.target_realtime_rate,
         "a finite number >= 0 (0: as fast as possible)",
     )
+
+
+def _windows(name: str, windows: list, width: int) -> None:
+    _require(isinstance(windows, list), name, windows, "a list of windows")
+    for i, w in enumerate(windows):
+        what = "[start_s, duration_s]" if width == 2 else "[feature 1..N, start_s, duration_s]"
+        _require(isinstance(w, list) and len(w) == width, f"{name}[{i}]", w, what)
+        _require(all(_finite(x) for x in w), f"{name}[{i}]", w, f"{what}, finite numbers")
+        start, duration = w[-2], w[-1]
+        _require(start >= 0 and duration > 0, f"{name}[{i}]", w, f"{what} with start >= 0 and duration > 0")
+
+
+def _validate_faults(f: FaultsConfig, n_points: int, n_joints: int) -> None:
+    p = f.camera_drop_probability
+    _require(_finite(p) and 0.0 <= p < 1.0, "faults.camera_drop_probability", p, "a probability in [0, 1)")
+    _windows("faults.camera_outages_s", f.camera_outages_s, 2)
+    _windows("faults.occlusions", f.occlusions, 3)
+    for i, (k, _, _) in enumerate(f.occlusions):
+        _require(
+            float(k).is_integer() and 1 <= k <= n_points,
+            f"faults.occlusions[{i}]",
+            f.occlusions[i],
+            f"a feature number 1..{n_points} first",
+        )
+    _require(_finite(f.force_bias_N), "faults.force_bias_N", f.force_bias_N, "a finite number")
+    _require(_finite(f.force_drift_N_per_s), "faults.force_drift_N_per_s", f.force_drift_N_per_s, "a finite number")
+    _windows("faults.force_dropouts_s", f.force_dropouts_s, 2)
+    if f.joint_torque_scale:
+        _vector("faults.joint_torque_scale", f.joint_torque_scale, n_joints, nonneg=True)
 
 
 # ----------------------------------------------------------------------------------------------------------

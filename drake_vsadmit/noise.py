@@ -12,6 +12,7 @@ import numpy as np
 CAMERA_STREAM = 1
 FORCE_STREAM = 2
 TORQUE_STREAM = 3
+FAULT_STREAM = 4
 
 
 class SeededNoise:

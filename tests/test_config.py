@@ -46,7 +46,8 @@ def test_defaults_are_the_papers_values():
     assert c.saturation.tau_min_Nm == [-8.0] * 6
     assert len(c.camera.features_W_m) == 4
     assert c.controller == "ltasmc"
-    assert c.admittance_stiffness_N_per_m() == pytest.approx(c.surface.stiffness_N_per_m / c.admittance.rho)
+    assert c.admittance_stiffness_N_per_m() == pytest.approx(c.admittance.model_stiffness_N_per_m / c.admittance.rho)
+    assert c.admittance.model_stiffness_N_per_m == c.surface.stiffness_N_per_m  # matched by default
 
 
 def test_default_lists_are_not_shared_between_instances():
