@@ -121,8 +121,14 @@ class SurfaceConfig:
     #: operating force F_ref (docs/modelling.md, "Contact").
     damping_N_s_per_m: float = 0.57
     damping_reference_force_N: float = 10.0
-    #: Coulomb friction of the surface (the tool's is 0 in the URDF; Drake combines them).
+    #: Coulomb friction of the tool on the surface (the pair's dynamic coefficient; frictionless in the paper).
+    #: The surface geometry's own coefficient is chosen so that, combined with the tool's (1 in the URDFs), the
+    #: pair has this one (robot.surface_friction); the static coefficient is friction * static_friction_ratio.
     friction: float = 0.0
+    static_friction_ratio: float = 1.0
+    #: Drake's regularised Coulomb friction for a continuous plant (MultibodyPlant.set_stiction_tolerance):
+    #: below this slip speed [m/s] friction is proportional to the slip; Drake's default.
+    stiction_tolerance_m_per_s: float = 1e-4
 
 
 @dataclass
@@ -419,6 +425,13 @@ def _validate(c: Config) -> None:
     _nonnegative("surface.damping_N_s_per_m", s.damping_N_s_per_m)
     _positive("surface.damping_reference_force_N", s.damping_reference_force_N)
     _nonnegative("surface.friction", s.friction)
+    _require(
+        _finite(s.static_friction_ratio) and s.static_friction_ratio >= 1.0,
+        "surface.static_friction_ratio",
+        s.static_friction_ratio,
+        "a number >= 1 (static friction is not below dynamic)",
+    )
+    _positive("surface.stiction_tolerance_m_per_s", s.stiction_tolerance_m_per_s)
     _positive("force_sensor.sample_period_s", c.force_sensor.sample_period_s)
     _nonnegative("force_sensor.noise_std_N", c.force_sensor.noise_std_N)
     t = c.trajectory

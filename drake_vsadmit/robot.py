@@ -130,7 +130,7 @@ class RobotHandles:
     plane_height_m: float
 
 
-def _tool_contact_properties(plant: MultibodyPlant, scene_graph: SceneGraph, body) -> tuple[float, float]:
+def _tool_contact_properties(plant: MultibodyPlant, scene_graph: SceneGraph, body) -> tuple[float, float, float]:
     inspector = scene_graph.model_inspector()
     ids = plant.GetCollisionGeometriesForBody(body)
     if len(ids) != 1:
@@ -139,12 +139,16 @@ def _tool_contact_properties(plant: MultibodyPlant, scene_graph: SceneGraph, bod
     try:
         k = props.GetProperty("material", "point_contact_stiffness")
         d = props.GetProperty("material", "hunt_crossley_dissipation")
+        mu = props.GetProperty("material", "coulomb_friction")
     except RuntimeError as e:
         raise ConfigError(
-            f"the tool's collision geometry must set drake:point_contact_stiffness and "
-            f"drake:hunt_crossley_dissipation explicitly (Drake would fill them from defaults): {e}"
+            f"the tool's collision geometry must set drake:point_contact_stiffness, "
+            f"drake:hunt_crossley_dissipation and drake:mu_static/mu_dynamic explicitly (Drake would fill them from "
+            f"defaults): {e}"
         ) from e
-    return float(k), float(d)
+    if mu.static_friction() != mu.dynamic_friction():
+        raise ConfigError("the tool's collision geometry must have drake:mu_static = drake:mu_dynamic")
+    return float(k), float(d), float(mu.dynamic_friction())
 
 
 def surface_material(cfg: SurfaceConfig, k_tool: float, d_tool: float) -> tuple[float, float]:
@@ -168,7 +172,28 @@ def surface_material(cfg: SurfaceConfig, k_tool: float, d_tool: float) -> tuple[
     return k_s, d_s
 
 
-def add_surface(plant: MultibodyPlant, cfg: SurfaceConfig, k_tool: float, d_tool: float) -> None:
+#: The tool ball's Coulomb coefficients in the shipped URDFs (static and dynamic); the surface's are chosen so
+#: that the pair has surface.friction (surface_friction).
+TOOL_FRICTION = 1.0
+
+
+def surface_friction(cfg: SurfaceConfig, mu_tool: float = TOOL_FRICTION) -> CoulombFriction:
+    """The surface geometry's Coulomb coefficients such that, combined with the tool's mu_tool (Drake, for static
+    and dynamic alike: mu = 2 mu1 mu2 / (mu1 + mu2)), the contact has dynamic mu = surface.friction and static
+    mu = surface.friction * surface.static_friction_ratio."""
+    wanted = (cfg.friction * cfg.static_friction_ratio, cfg.friction)
+    if not all(mu < 2.0 * mu_tool for mu in wanted):
+        raise ConfigError(
+            f"invalid configuration: surface.friction = {cfg.friction} (static {wanted[0]:g}) is not below twice the "
+            f"tool's friction {mu_tool:g}, the most the pair can have"
+        )
+    static, dynamic = (mu * mu_tool / (2.0 * mu_tool - mu) for mu in wanted)
+    return CoulombFriction(static, dynamic)
+
+
+def add_surface(
+    plant: MultibodyPlant, cfg: SurfaceConfig, k_tool: float, d_tool: float, mu_tool: float = TOOL_FRICTION
+) -> None:
     """Register the box patch (top face = contact plane) on the world body, collision and visual."""
     k_s, d_s = surface_material(cfg, k_tool, d_tool)
     size = np.asarray(cfg.size_m)
@@ -178,7 +203,7 @@ def add_surface(plant: MultibodyPlant, cfg: SurfaceConfig, k_tool: float, d_tool
     props = ProximityProperties()
     props.AddProperty("material", "point_contact_stiffness", k_s)
     props.AddProperty("material", "hunt_crossley_dissipation", d_s)
-    props.AddProperty("material", "coulomb_friction", CoulombFriction(cfg.friction, cfg.friction))
+    props.AddProperty("material", "coulomb_friction", surface_friction(cfg, mu_tool))
     world = plant.world_body()
     plant.RegisterCollisionGeometry(world, X_WB, box, "surface", props)
     plant.RegisterVisualGeometry(world, X_WB, box, "surface_visual", np.array([0.3, 0.6, 0.9, 0.6]))
@@ -193,8 +218,10 @@ def add_robot_and_surface(builder: DiagramBuilder, config: Config) -> RobotHandl
     rc = config.robot
     joint = plant.GetJointByName(rc.force_sensor_joint, arm)
     tool = joint.child_body()
-    k_tool, d_tool = _tool_contact_properties(plant, scene_graph, tool)
-    add_surface(plant, config.surface, k_tool, d_tool)
+    k_tool, d_tool, mu_tool = _tool_contact_properties(plant, scene_graph, tool)
+    add_surface(plant, config.surface, k_tool, d_tool, mu_tool)
+    # The regularised Coulomb friction of a continuous plant: a contact slides below this speed only by creep.
+    plant.set_stiction_tolerance(config.surface.stiction_tolerance_m_per_s)
     plant.Finalize()
     check_joint_count(plant, rc)
     spatial_inertia = tool.default_spatial_inertia()

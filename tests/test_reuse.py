@@ -177,7 +177,7 @@ def _tool_geometry(config):
 def test_variant_tool_ball_and_contact_properties_are_the_sd7s():
     sd7_values, sd7_pose, sd7 = _tool_geometry(Config())
     values, pose, robot = _tool_geometry(variant_config())
-    np.testing.assert_array_equal(values, [2e4, 0.057, 0.0, 0.0, 0.005])
+    np.testing.assert_array_equal(values, [2e4, 0.057, 1.0, 1.0, 0.005])
     np.testing.assert_array_equal(values, sd7_values)
     np.testing.assert_array_equal(pose, sd7_pose)
     assert robot.tool_mass_kg == sd7.tool_mass_kg

@@ -342,3 +342,25 @@ def test_hunt_crossley_damping_matches_D_e_at_reference_force(world):
     f_out = force_on_tool(robot, plant_context)[2]
     assert (f0 - f_out) / 1e-2 == pytest.approx(sc.damping_N_s_per_m, rel=2e-2)
     robot.plant.SetVelocities(plant_context, np.zeros(6))
+
+
+@pytest.mark.parametrize(("mu", "ratio"), [(0.0, 1.0), (0.1, 1.0), (0.3, 1.5), (0.5, 1.2)])
+def test_the_pair_has_the_configured_friction(mu, ratio):
+    """Drake combines the tool's and the surface's coefficients; the surface's are chosen so that the pair has
+    surface.friction (dynamic) and friction x static_friction_ratio (static)."""
+    from pydrake.multibody.plant import CalcContactFrictionFromSurfaceProperties
+
+    from drake_vsadmit.config import replace
+
+    config = replace(Config(), **{"surface.friction": mu, "surface.static_friction_ratio": ratio})
+    robot = add_robot_and_surface(DiagramBuilder(), config)
+    inspector = robot.scene_graph.model_inspector()
+    tool = robot.plant.get_body(BodyIndex(robot.tool_body_index))
+    (tool_id,) = robot.plant.GetCollisionGeometriesForBody(tool)
+    (surface_id,) = robot.plant.GetCollisionGeometriesForBody(robot.plant.world_body())
+    tool_mu, surface_mu = (
+        inspector.GetProximityProperties(g).GetProperty("material", "coulomb_friction") for g in (tool_id, surface_id)
+    )
+    pair = CalcContactFrictionFromSurfaceProperties(tool_mu, surface_mu)
+    assert pair.dynamic_friction() == pytest.approx(mu, abs=1e-12)
+    assert pair.static_friction() == pytest.approx(mu * ratio, abs=1e-12)

@@ -152,8 +152,8 @@
         <!-- Two compliant bodies in series: 2e4 (tool) with 2e4 (surface) gives K_e = 1e4 N/m. -->
         <drake:point_contact_stiffness value="20000"/>
         <drake:hunt_crossley_dissipation value="0.057"/>
-        <drake:mu_static value="0.0"/>
-        <drake:mu_dynamic value="0.0"/>
+        <drake:mu_static value="1.0"/>
+        <drake:mu_dynamic value="1.0"/>
       </drake:proximity_properties>
     </collision>
   </link>
