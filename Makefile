@@ -31,7 +31,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_case1.py
+	$(BIN)/python benchmarks/bench.py
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -1,4 +1,4 @@
-"""Command line: ``vsadmit run`` (one case) and ``vsadmit paper`` (the main job of ``make run``).
+"""Command line: ``vsadmit run`` (one case), ``vsadmit paper`` (the main job of ``make run``), ``vsadmit sweep``.
 
 Argument parsing only; everything it runs is a function of the package.  Bad input of any kind (a flag, a
 ``--set``, a case file, a run folder) ends in one line on stderr naming the field, the value and what is
@@ -181,6 +181,38 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from drake_vsadmit.sweep import make_executor, run_sweep  # noqa: PLC0415
+
+    executor = make_executor(workers=args.workers, dask_scheduler=args.dask_scheduler, dask_local=args.dask_local)
+    out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.spec).stem
+    result = run_sweep(
+        Path(args.spec), out, executor=executor, save_timeseries=args.save_timeseries, plot=not args.no_plot
+    )
+    for row in result.failed_rows:
+        print(f"vsadmit sweep: run {row['run_id']} ({row['controller']}, seed {row['seed']}) failed: {row['error']}",
+              file=sys.stderr)  # fmt: skip
+    n = len(result.figures)
+    figures = f", {n} figure{'' if n == 1 else 's'} in {out}/figures" if n else ""
+    print(
+        f"wrote {out}/summary.csv ({len(result.rows)} runs: {result.ran} run now, {result.skipped} found finished; "
+        f"{len(result.failed_rows)} failed){figures}"
+    )
+    return 1 if result.failed_rows else 0
+
+
+def cmd_sweep_plot(args: argparse.Namespace) -> int:
+    from drake_vsadmit.sweep_plot import write_sweep_figures  # noqa: PLC0415
+
+    written = write_sweep_figures(Path(args.dir))
+    if not written:
+        print(f"vsadmit sweep-plot: nothing to plot in {args.dir} (no finished ok run, or no swept field or metric "
+              "that varies)", file=sys.stderr)  # fmt: skip
+        return 1
+    print(f"wrote {len(written)} figures in {written[0].parent}")
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, with its errors as one line and exit code 2 (like every other bad input)."""
 
@@ -329,6 +361,43 @@ def build_parser() -> argparse.ArgumentParser:
     diagram.add_argument("--out", default="diagrams", help="output folder (default: diagrams)")
     diagram.add_argument("--dot-only", action="store_true", help="write only the .dot text (no Graphviz needed)")
     diagram.set_defaults(func=cmd_diagram)
+    sweep = sub.add_parser(
+        "sweep",
+        parents=[common],
+        help="a parameter sweep from a YAML spec, on worker processes or a Dask cluster (resumable)",
+        description="Run every combination of a spec's grid values and random draws for its controllers and seeds "
+        "(spec format: drake_vsadmit/sweep.py, README 'Parameter sweeps'). Every run is validated before the first "
+        "starts. Writes DIR/runs/<run_id>/ (config.yaml, metrics.json), DIR/summary.csv, DIR/figures/. Running the "
+        "same command again skips the finished runs and reruns failed or missing ones.",
+    )
+    sweep.add_argument("spec", help="the sweep spec (YAML)")
+    sweep.add_argument(
+        "--out", default=None, metavar="DIR", help="output folder (default: results/sweeps/<spec name>)"
+    )
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers", type=_COUNT, default=None, help="worker processes (default: all cores; 1: in this process)"
+    )
+    where.add_argument(
+        "--dask-scheduler", default=None, metavar="ADDRESS", help="run on an existing Dask cluster, e.g. tcp://host:8786"
+    )
+    where.add_argument(
+        "--dask-local", type=_COUNT, default=None, metavar="N",
+        help="run on a Dask LocalCluster on 127.0.0.1 with N single-threaded worker processes",
+    )  # fmt: skip
+    sweep.add_argument("--save-timeseries", action="store_true", help="also write each run's timeseries.npz")
+    sweep.add_argument("--no-plot", action="store_true", help="skip the figures at the end (vsadmit sweep-plot)")
+    sweep.set_defaults(func=cmd_sweep)
+    sweep_plot = sub.add_parser(
+        "sweep-plot",
+        parents=[common],
+        help="the figures of a sweep folder: each metric against each swept field, heatmaps for two fields",
+        description="Draw DIR/figures/vs_<field>.png (every metric against the field, one line per controller with "
+        "its 95 % interval over seeds) and, when two fields are swept, DIR/figures/heatmap_<metric>.png, from "
+        "DIR/summary.csv and DIR/spec.yaml.",
+    )
+    sweep_plot.add_argument("dir", help="a sweep folder written by `vsadmit sweep`")
+    sweep_plot.set_defaults(func=cmd_sweep_plot)
     return parser
 
 

@@ -10,6 +10,7 @@ import concurrent.futures
 import json
 import math
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -128,29 +129,99 @@ def _execute_star(args: tuple) -> RunOutcome:
     return execute(*args)
 
 
+def _warm_up() -> None:
+    """Import what every run needs, once per process: pydrake, the compiled kernels (from their disk cache),
+    the plots.  Done in the parent before the pool starts (forked workers inherit it, and a first compilation of
+    the kernels happens once, here) and again as each worker's initializer (a no-op when inherited)."""
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import drake_vsadmit.kernels  # noqa: F401, PLC0415
+    import drake_vsadmit.plots  # noqa: F401, PLC0415
+    import drake_vsadmit.simulate  # noqa: F401, PLC0415
+    import drake_vsadmit.stability  # noqa: F401, PLC0415
+
+
+def expected_cost(spec: RunSpec) -> float:
+    """A run's relative cost, to start the longest first: its simulated time, and about 40 % more when its
+    time series are saved and plotted (measured: a 20 s run simulates in ~5 s, its figures take ~2.5 s)."""
+    duration = spec.duration_s if spec.duration_s is not None else spec.config().simulation.duration_s
+    return float(duration) * (1.4 if spec.save_timeseries else 1.0)
+
+
+def _progress_bar(total: int, costs: list[float], show: bool | None):
+    """The tqdm bar of run_all: runs done, failures and the time left from the costs still to run."""
+    from tqdm import tqdm  # noqa: PLC0415
+
+    bar = tqdm(
+        total=total,
+        unit="run",
+        disable=(None if show is None else not show),  # None: shown on a terminal only
+        bar_format="{desc}{percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} runs [{elapsed}{postfix}]",
+        dynamic_ncols=True,
+    )
+    bar.all_cost, bar.done_cost, bar.failed = sum(costs), 0.0, 0
+    return bar
+
+
+def _advance(bar, cost: float, failed: bool, started: float) -> None:
+    bar.done_cost += cost
+    bar.failed += bool(failed)
+    elapsed = time.perf_counter() - started
+    left = elapsed * (bar.all_cost - bar.done_cost) / bar.done_cost if bar.done_cost > 0 else float("nan")
+    bar.set_postfix_str(f"{bar.failed} failed, ~{_minutes(left)} left", refresh=False)
+    bar.update(1)
+
+
+def _minutes(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    return f"{int(seconds // 60)}:{int(seconds % 60):02d}"
+
+
 def run_all(
-    specs: list[RunSpec], out_root: Path | None, workers: int | None = None, plot: bool = True, progress=print
+    specs: list[RunSpec],
+    out_root: Path | None,
+    workers: int | None = None,
+    plot: bool = True,
+    progress=print,
+    bar: bool | None = None,
 ) -> list[RunOutcome]:
-    """Run specs in parallel over processes; results come back in the order of ``specs``."""
+    """Run specs in parallel over processes; results come back in the order of ``specs``.
+
+    The worker processes live for the whole batch (each imports pydrake and loads the compiled kernels once)
+    and take the runs longest first (:func:`expected_cost`), so that the last runs to finish are short ones.
+    A tqdm bar (on stderr; ``bar=None``: only on a terminal) shows runs done, failures and the time left;
+    ``progress`` gets one line per finished run, written above the bar.
+    """
     workers = workers or max(1, os.cpu_count() or 1)
-    jobs = [(s, out_root, plot) for s in specs]
+    costs = [expected_cost(s) for s in specs]
+    order = sorted(range(len(specs)), key=lambda i: -costs[i])  # stable: equal costs keep their order
     outcomes: list[RunOutcome | None] = [None] * len(specs)
-    if workers == 1:
-        for i, job in enumerate(jobs):
-            outcomes[i] = _execute_star(job)
-            progress(f"[{i + 1}/{len(specs)}] {specs[i].name}")
-        return outcomes  # type: ignore[return-value]
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_execute_star, job): i for i, job in enumerate(jobs)}
-        done = 0
-        for fut in concurrent.futures.as_completed(futures):
-            i = futures[fut]
-            outcomes[i] = fut.result()
-            done += 1
-            progress(
-                f"[{done}/{len(specs)}] {specs[i].name}"
-                + (f"  FAILED: {outcomes[i].error}" if outcomes[i].error else "")
-            )
+    started = time.perf_counter()
+    progress_bar = _progress_bar(len(specs), costs, bar)
+
+    def finished(done: int, i: int) -> None:
+        outcome = outcomes[i]
+        _advance(progress_bar, costs[i], outcome.error is not None, started)
+        with progress_bar.external_write_mode():
+            progress(f"[{done}/{len(specs)}] {specs[i].name}" + (f"  FAILED: {outcome.error}" if outcome.error else ""))
+
+    _warm_up()
+    try:
+        if workers == 1:
+            for done, i in enumerate(order, start=1):
+                outcomes[i] = execute(specs[i], out_root, plot)
+                finished(done, i)
+            return outcomes  # type: ignore[return-value]
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_warm_up) as pool:
+            futures = {pool.submit(_execute_star, (specs[i], out_root, plot)): i for i in order}
+            for done, fut in enumerate(concurrent.futures.as_completed(futures), start=1):
+                i = futures[fut]
+                outcomes[i] = fut.result()
+                finished(done, i)
+    finally:
+        progress_bar.close()
     return outcomes  # type: ignore[return-value]
 
 

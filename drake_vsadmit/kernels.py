@@ -12,8 +12,9 @@ not here: the blocks call numpy's own LAPACK gufuncs (:func:`solve`, :func:`lsts
 
 Kernels write into arrays the caller allocated once (no per-tick allocation, no boxing of results).  They are
 compiled for explicit signatures when this module is first imported and cached on disk (``cache=True``: in
-``__pycache__`` beside this file, or in ``NUMBA_CACHE_DIR`` where the package folder is read-only), so the
-compilation (about 20 s) is paid once per install, not in every process or run.
+``__pycache__`` beside this file; where the package folder is read-only, numba's user cache folder, or the
+folder ``NUMBA_CACHE_DIR`` names), so the compilation (about 15 s) is paid once per install: later imports,
+in any process or worker, load the machine code (about 0.7 s).
 """
 
 from __future__ import annotations
@@ -31,9 +32,14 @@ except ImportError:  # pragma: no cover - a numpy without the private module: th
 _f8 = nb.float64
 _b1 = nb.boolean
 _i8 = nb.int64
-_V = nb.float64[::1]  # contiguous vector
-_C = nb.float64[:, ::1]  # row-major matrix (numpy's default)
-_F = nb.float64[::1, :]  # column-major matrix (what pydrake returns for Eigen matrices)
+# Outputs: contiguous vectors and row-major matrices.  Inputs are declared read-only, which takes writable and
+# read-only arrays alike (a discrete state's value() is read-only).
+_V = nb.float64[::1]
+_C = nb.float64[:, ::1]
+_F = nb.float64[::1, :]
+_Vi = nb.types.Array(nb.float64, 1, "C", readonly=True)
+_Ci = nb.types.Array(nb.float64, 2, "C", readonly=True)  # row-major (numpy's default)
+_Fi = nb.types.Array(nb.float64, 2, "F", readonly=True)  # column-major (what pydrake returns for Eigen matrices)
 _OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}  # numpy semantics: 1/0 = inf, no exception
 
 
@@ -48,13 +54,12 @@ def _jit(*signatures):
 def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.linalg.solve(A, b)`` for a square A and a vector or matrix b, by the same LAPACK call.
 
-    A singular A gives what ``np.linalg.solve`` raises (LinAlgError): the result of the gufunc is checked and,
-    when not finite, the public function is called to raise or return.
+    A singular A gives what ``np.linalg.solve`` gives (LinAlgError): a non-finite result of the gufunc is
+    handed to the public function to raise or return.
     """
     if _lapack is None:
         return np.linalg.solve(A, b)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        x = (_lapack.solve1 if b.ndim == 1 else _lapack.solve)(A, b, signature="dd->d")
+    x = (_lapack.solve1 if b.ndim == 1 else _lapack.solve)(A, b, signature="dd->d")
     if not all_finite(x.reshape(-1)):
         return np.linalg.solve(A, b)
     return x
@@ -65,14 +70,13 @@ def lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     if _lapack is None:
         return np.linalg.lstsq(A, b, rcond=None)[0]
     rcond = np.finfo(np.float64).eps * max(A.shape)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
-        x = _lapack.lstsq(A, b[:, None], rcond, signature="ddd->ddid")[0]
+    x = _lapack.lstsq(A, b[:, None], rcond, signature="ddd->ddid")[0]
     if not all_finite(x.reshape(-1)):
         return np.linalg.lstsq(A, b, rcond=None)[0]
     return x[:, 0]
 
 
-@_jit(_b1(_V))
+@_jit(_b1(_Vi))
 def all_finite(x):
     """``np.all(np.isfinite(x))``."""
     for i in range(x.shape[0]):
@@ -102,7 +106,7 @@ def _project_with_derivatives(p, pd, pdd, f, cx, cy, s, sd, sdd):
             sdd[2 * i + c] = f * ((pdd[k, c] - X * Zdd * iZ) * iZ - 2.0 * Zd * num * iZ)
 
 
-@_jit(nb.void(_C, _C, _C, _f8, _f8, _f8, _V, _V, _V))
+@_jit(nb.void(_Ci, _Ci, _Ci, _f8, _f8, _f8, _V, _V, _V))
 def project_with_derivatives(p, pd, pdd, f, cx, cy, s, sd, sdd):
     """:func:`drake_vsadmit.geometry.camera.project_with_derivatives` into s, sd, sdd (2N each)."""
     _project_with_derivatives(p, pd, pdd, f, cx, cy, s, sd, sdd)
@@ -128,7 +132,7 @@ def _interaction_matrix(s, Z, f, cx, cy, L):
         L[2 * i + 1, 5] = f * -x
 
 
-@_jit(nb.void(_V, _V, _f8, _f8, _f8, _C))
+@_jit(nb.void(_Vi, _Vi, _f8, _f8, _f8, _C))
 def interaction_matrix(s, Z, f, cx, cy, L):
     """:func:`drake_vsadmit.geometry.camera.interaction_matrix` into L (2N x 6)."""
     _interaction_matrix(s, Z, f, cx, cy, L)
@@ -162,7 +166,7 @@ def _visible(s, Z, width, height):
     return True
 
 
-@_jit(_b1(_F, _C, _f8, _f8, _f8, _f8, _f8, _V, _V))
+@_jit(_b1(_Fi, _Ci, _f8, _f8, _f8, _f8, _f8, _V, _V))
 def camera_measure(X_WC, p_WA, f, cx, cy, width, height, s, Z):
     """CameraFeatureSensor.measure for the pose X_WC (3 x 4, ``RigidTransform.GetAsMatrix34()``): the
     noise-free features s (NaN for a point behind the camera) and depths Z; returns whether every point is
@@ -196,7 +200,7 @@ def _translating_camera_features(R_WC, p_WC, v_WC, a_WC, p_WA, f, cx, cy, s, sd,
         Z[i] = p[i, 2]
 
 
-@_jit(nb.void(_C, _V, _V, _V, _C, _f8, _f8, _f8, _V, _V, _V, _V))
+@_jit(nb.void(_Ci, _Vi, _Vi, _Vi, _Ci, _f8, _f8, _f8, _V, _V, _V, _V))
 def translating_camera_features(R_WC, p_WC, v_WC, a_WC, p_WA, f, cx, cy, s, sd, sdd, Z):
     """:func:`drake_vsadmit.geometry.camera.features_of_translating_camera` into s, sd, sdd (2N) and Z (N)."""
     _translating_camera_features(R_WC, p_WC, v_WC, a_WC, p_WA, f, cx, cy, s, sd, sdd, Z)
@@ -206,7 +210,7 @@ def translating_camera_features(R_WC, p_WC, v_WC, a_WC, p_WA, f, cx, cy, s, sd, 
 # The desired path (drake_vsadmit.geometry.trajectory) and the admittance reference
 
 
-@_jit(nb.void(_f8, _V, _V, _V, _V))
+@_jit(nb.void(_f8, _Vi, _V, _V, _V))
 def desired_tool_position(t, params, p, v, a):
     """:func:`drake_vsadmit.geometry.trajectory.desired_tool_position` into p, v, a; ``params`` is
     [hold_end, approach_end, cubic, target (3), R, w, center (3)] (DesiredTrajectory packs it)."""
@@ -237,7 +241,7 @@ def desired_tool_position(t, params, p, v, a):
     a[2] = 0.0
 
 
-@_jit(nb.void(_C, _V, _V, _V, _V, _V, _C, _f8, _f8, _f8, _f8, _f8, _f8, _V))
+@_jit(nb.void(_Ci, _Vi, _Vi, _Vi, _Vi, _Vi, _Ci, _f8, _f8, _f8, _f8, _f8, _f8, _V))
 def reference_features(R_WC, p_TC_W, p_d, v_d, a_d, n_W, p_WA, e, ed, edd, f, cx, cy, out):
     """VisionAdmittanceReference's exact mapping: p_r = p_d - e n (and its derivatives) and the features seen
     from the camera at p_r + p_TC_W: ``out`` = [s_r, ṡ_r, s̈_r (m each), p_r (3)]."""
@@ -259,7 +263,7 @@ def reference_features(R_WC, p_TC_W, p_d, v_d, a_d, n_W, p_WA, e, ed, edd, f, cx
     out[3 * m : 3 * m + 3] = p
 
 
-@_jit(_b1(_C, _V, _V, _f8, _f8, _f8, _f8, _f8, _V))
+@_jit(_b1(_Ci, _Vi, _Vi, _f8, _f8, _f8, _f8, _f8, _V))
 def admittance_step(Ad, Bd, x, F_d, F_meas, k_p, k_j, period, out):
     """VisionAdmittanceReference's update: x = [e, ė, ∫e_f, ë_mean] -> ``out``; False for a non-finite e_f."""
     e_f = F_d - F_meas
@@ -279,11 +283,12 @@ def admittance_step(Ad, Bd, x, F_d, F_meas, k_p, k_j, period, out):
 # The controller's model of the arm (drake_vsadmit.robot.ArmModel.evaluate)
 
 
-@_jit(nb.void(_F, _V, _V, _V, _V, _f8, _f8, _f8, _C, _C, _V, _V))
+@_jit(nb.void(_Fi, _Vi, _Vi, _Vi, _Vi, _f8, _f8, _f8, _F, _C, _V, _V))
 def feature_kinematics(J_WC, v, s, Z, A_bias, f, cx, cy, J_C, J_s, s_dot, Jdot_s_v):
-    """ArmModel.evaluate's feature kinematics: J_C (6 x n, [v; w] rows) from Drake's camera Jacobian J_WC
-    ([w; v] rows), J_s = L_s J_C, ṡ = J_s q̇ and J̇_s q̇ from the camera's bias acceleration A_bias =
-    [α; a] (SpatialAcceleration.get_coeffs()), with the points back-projected from (s, Z)."""
+    """ArmModel.evaluate's feature kinematics: J_C (6 x n, [v; w] rows, column-major as numpy's vstack
+    of Drake's column-major Jacobian is) from Drake's camera Jacobian J_WC ([w; v] rows), J_s = L_s J_C,
+    ṡ = J_s q̇ and J̇_s q̇ from the camera's bias acceleration A_bias = [α; a] (SpatialAcceleration.get_coeffs()),
+    with the points back-projected from (s, Z)."""
     n = J_WC.shape[1]
     for c in range(n):
         for r in range(3):
@@ -326,7 +331,7 @@ def feature_kinematics(J_WC, v, s, Z, A_bias, f, cx, cy, J_C, J_s, s_dot, Jdot_s
 LAW_LEAKAGE, LAW_INTEGRAL, LAW_STATIC = 0, 1, 2
 
 
-@_jit(nb.void(_V, _V, _V, _V, _V, _V, _V, _V, _V, _C, _V, _C, _i8, _V, _V, _V, _V, _C, _V))
+@_jit(nb.void(_Vi, _Vi, _Vi, _Vi, _Vi, _Vi, _Vi, _Vi, _Vi, _Ci, _Vi, _Ci, _i8, _V, _V, _V, _V, _C, _V))
 def sliding_mode_law(s, s_r, s_r_dot, s_r_ddot, xi1, xi2, xi1_dot, s_dot, Jdot_s_v, J_s, k, P, law,
                      e_c, r, k_used, b, JtJ, Jtb):  # fmt: skip
     """LTASMC / ASMC up to the solve: e_c, r (29)-(30), the gains in use (a |r| for the static law), the
@@ -362,14 +367,14 @@ def _torque(M, qdd, Cv, tau_g, J_tip, n_W, F_n, tau):
     return ok
 
 
-@_jit(_b1(_F, _V, _V, _V, _F, _V, _f8, _V), _b1(_C, _V, _V, _V, _F, _V, _f8, _V))
+@_jit(_b1(_Fi, _Vi, _Vi, _Vi, _Fi, _Vi, _f8, _V), _b1(_Ci, _Vi, _Vi, _Vi, _Fi, _Vi, _f8, _V))
 def computed_torque(M, qdd, Cv, tau_g, J_tip, n_W, F_n, tau):
     """τ = M q̈ + C q̇ - g - J_tipᵀ (F_n n) (:func:`drake_vsadmit.systems.ltasmc.computed_torque` after the
     solve); M column-major (Drake's) or row-major (the perturbed M̂); returns whether τ is finite."""
     return _torque(M, qdd, Cv, tau_g, J_tip, n_W, F_n, tau)
 
 
-@_jit(nb.void(_V, _V, _i8, _C, _f8, _V))
+@_jit(nb.void(_Vi, _Vi, _i8, _Ci, _f8, _V))
 def update_gain(k, r, law, G, period, k_next):
     """:func:`drake_vsadmit.systems.ltasmc.update_gain`; ``G`` rows: e^{-μT}, (1 - e^{-μT})/μ, a."""
     for i in range(k.shape[0]):
@@ -382,7 +387,7 @@ def update_gain(k, r, law, G, period, k_next):
             k_next[i] = G[2, i] * ar
 
 
-@_jit(nb.void(_V, _V, _V, _V, _V, _V, _f8, _f8, _C, _V, _V, _C, _V))
+@_jit(nb.void(_Vi, _Vi, _Vi, _Vi, _Vi, _Vi, _f8, _f8, _Ci, _V, _V, _C, _V))
 def pvfc_vision(s, s_d, s_d_dot, s_d_ddot, s_dot, Jdot_s_v, K_dv, K_pv, J_s, e_s, b, JtJ, Jtb):
     """PVFC's feature-space PD up to the solve: e_s = s - s_d, b = a_vision - J̇_s q̇ and J_sᵀJ_s, J_sᵀb."""
     for i in range(s.shape[0]):
@@ -402,12 +407,16 @@ def _cross(a, b):
     return np.array((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
 
 
-@_jit(_f8(_F, _V, _V, _V, _V, _f8, _V, _V))
-def normal_force(R_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, n_W):
-    """ForceSensor.normal_force from the weld's reaction (translational part, in the tool frame), the tool's
-    rotation R_WT (column-major), angular velocity and spatial acceleration [α; a] (get_coeffs()): the payload
-    compensated contact force along n.  The shift of A_WT to the tool's centre of mass is Drake's
-    SpatialAcceleration.Shift, a + (α × p + ω × (ω × p))."""
+@_jit(_f8(_Fi, _Vi, _Vi, _Vi, _Vi, _f8, _Vi, _Vi))
+def normal_force(X_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, n_W):
+    """ForceSensor.normal_force (:func:`drake_vsadmit.systems.force_sensor.contact_normal_force`) from the
+    weld's reaction (translational part, in the tool frame), the tool's pose X_WT (3 x 4,
+    ``GetAsMatrix34()``), angular velocity and spatial acceleration [α; a] (``get_coeffs()``).  The shift of
+    A_WT to the tool's centre of mass is Drake's SpatialAcceleration.Shift, a + (α × p + ω × (ω × p))."""
+    R_WT = np.empty((3, 3)).T  # column-major, as RotationMatrix.matrix() is
+    for r in range(3):
+        for c in range(3):
+            R_WT[r, c] = X_WT[r, c]
     f_W = np.dot(R_WT, f_reaction)
     p_W = np.dot(R_WT, p_TTcm_T)
     alpha = A_WT[:3].copy()
@@ -418,7 +427,7 @@ def normal_force(R_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, n_W):
     return np.dot(n_W, f_contact)
 
 
-@_jit(nb.void(_V, _V, _V, _C, _C))
+@_jit(nb.void(_Vi, _Vi, _Vi, _Ci, _C))
 def adm_advance(xi, delta_tau, G_flat, T, out):
     """AuxiliaryDynamics.advanced_state and ξ̇′₁: ``out`` rows ξ′₁(t_k), ξ′₂(t_k), ξ̇′₁(t_k) from the stored
     ξ = [ξ′₁; ξ′₂], Δτ and J_s M̂⁻¹ (row-major, flattened); ``T`` rows a1, c12, g1, a2, g2, -h1."""
@@ -436,7 +445,7 @@ def adm_advance(xi, delta_tau, G_flat, T, out):
         out[2, i] = T[5, i] * x1 + x2
 
 
-@_jit(nb.void(_V, _V, _V, _f8, _V, _V))
+@_jit(nb.void(_Vi, _Vi, _Vi, _f8, _Vi, _V))
 def saturate(tau, lo, hi, fraction, w, out):
     """sat(τ) (eq. 2) plus the disturbance fraction |sat(τ)| w when fraction > 0, into ``out``."""
     for i in range(tau.shape[0]):
@@ -444,7 +453,7 @@ def saturate(tau, lo, hi, fraction, w, out):
         out[i] = x + fraction * np.abs(x) * w[i] if fraction > 0.0 else x
 
 
-@_jit(nb.void(_V, _V, _V, _V))
+@_jit(nb.void(_Vi, _Vi, _Vi, _V))
 def saturation_loss(tau, lo, hi, out):
     """Δτ = sat(τ) - τ into ``out``."""
     for i in range(tau.shape[0]):

@@ -56,8 +56,12 @@ class RunRecord:
     @property
     def failure_message(self) -> str:
         """One line: why the run failed (empty for a run that completed)."""
+        if self.ok:
+            return ""
         f = self.metrics.get("failure") or {}
-        return "" if self.ok else f"{f.get('system')} at t = {f.get('time_s', 0.0):.4f} s: {f.get('reason')}"
+        t = f.get("time_s")
+        when = f" at t = {t:.4f} s" if isinstance(t, (int, float)) else ""
+        return f"{f.get('system', 'run')}{when}: {f.get('reason', 'failed')}"
 
 
 #: ``metrics.json["status"]``: the run reached its end (and, with ``--strict``, raised no warning) or not.

@@ -129,7 +129,7 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("camera period zero", _set("camera.sample_period_s=0"), 2, "camera.sample_period_s = 0"),
     ("hold before approach", _set("trajectory.hold_end_s=1"), 2, "trajectory.hold_end_s = 1"),
     ("saturation bounds", _set("saturation.tau_min_Nm=[9,-8,-8,-8,-8,-8]"), 2, "saturation.tau_min_Nm[0] = 9"),
-    ("surface stiffer than tool", _set("surface.stiffness_N_per_m=1e6"), 2, "surface.stiffness_N_per_m = 1000000"),
+    ("surface stiffer than tool", _set("surface.stiffness_N_per_m=1e7"), 2, "surface.stiffness_N_per_m = 10000000"),
     ("missing urdf", _set("robot.urdf=nope.urdf"), 2, "robot.urdf = 'nope.urdf': no such file"),
     ("unknown frame", _set("robot.camera_frame=nope"), 2, "robot.camera_frame = 'nope'; the URDF"),
     ("unknown sensor joint", _set("robot.force_sensor_joint=nope"), 2, "robot.force_sensor_joint = 'nope'"),

@@ -177,7 +177,7 @@ def _tool_geometry(config):
 def test_variant_tool_ball_and_contact_properties_are_the_sd7s():
     sd7_values, sd7_pose, sd7 = _tool_geometry(Config())
     values, pose, robot = _tool_geometry(variant_config())
-    np.testing.assert_array_equal(values, [2e4, 0.057, 1.0, 1.0, 0.005])
+    np.testing.assert_array_equal(values, [1e6, 0.057, 1.0, 1.0, 0.005])
     np.testing.assert_array_equal(values, sd7_values)
     np.testing.assert_array_equal(pose, sd7_pose)
     assert robot.tool_mass_kg == sd7.tool_mass_kg
@@ -303,8 +303,8 @@ def make_world(builder: DiagramBuilder, urdf: str, base_frame: str) -> tuple[Mul
     plant.set_contact_model(ContactModel.kPoint)
     (arm,) = Parser(plant).AddModels(urdf)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base_frame, arm))
-    # The plane z = 0.4 m; its stiffness in series with the tool ball's 2e4 N/m (and 0.057 s/m) gives K_e.
-    add_surface(plant, SurfaceConfig(), k_tool=2e4, d_tool=0.057)
+    # The plane z = 0.4 m; its stiffness in series with the tool ball's 1e6 N/m (and 0.057 s/m) gives K_e.
+    add_surface(plant, SurfaceConfig(), k_tool=1e6, d_tool=0.057)
     plant.Finalize()
     return plant, arm
 

@@ -239,7 +239,7 @@ def test_tool_dissipation_too_high_is_refused():
 
 def test_build_refuses_surface_stiffer_than_tool():
     c = Config()
-    c.surface.stiffness_N_per_m = 5e4
+    c.surface.stiffness_N_per_m = 2e6
     with pytest.raises(ConfigError):
         add_robot_and_surface(DiagramBuilder(), c)
 

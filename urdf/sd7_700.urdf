@@ -123,8 +123,9 @@
       <origin xyz="0.095025 0.00025 0.000432"/>
       <geometry><sphere radius="0.005"/></geometry>
       <drake:proximity_properties>
-        <!-- Two compliant bodies in series: 2e4 (tool) with 2e4 (surface) gives K_e = 1e4 N/m. -->
-        <drake:point_contact_stiffness value="20000"/>
+        <!-- Two compliant bodies in series: the tool ball is much stiffer (1e6 N/m) than any surface a study uses
+             (up to 1e5 N/m); robot.surface_material gives the surface what makes the pair K_e. -->
+        <drake:point_contact_stiffness value="1000000"/>
         <drake:hunt_crossley_dissipation value="0.057"/>
         <drake:mu_static value="1.0"/>
         <drake:mu_dynamic value="1.0"/>

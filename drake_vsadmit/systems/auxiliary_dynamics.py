@@ -6,6 +6,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
 
+from drake_vsadmit import kernels
+
 
 def adm_transition(h1: np.ndarray, h2: np.ndarray, period_s: float) -> tuple[np.ndarray, ...]:
     """Exact ZOH discretisation of eq. (24) per feature i, for Δr_i held over one period T:
@@ -74,6 +76,8 @@ class AuxiliaryDynamics(LeafSystem):
             raise ValueError(f"AuxiliaryDynamics: period_s > 0 and num_joints > 0 needed, got {period_s}, {num_joints}")
         self._m, self._n = m, int(num_joints)
         self._a1, self._c12, self._g1, self._a2, self._g2 = adm_transition(self._h1, self._h2, period_s)
+        # advanced_state and ξ̇′₁, compiled, with the transition's coefficients packed once.
+        self._T = np.ascontiguousarray([self._a1, self._c12, self._g1, self._a2, self._g2, -self._h1])
         self._delta_tau_port = self.DeclareVectorInputPort("delta_tau", self._n)
         self._map_port = self.DeclareVectorInputPort("feature_accel_map", m * self._n)
         self._xi = self.DeclareDiscreteState(2 * m)
@@ -106,12 +110,13 @@ class AuxiliaryDynamics(LeafSystem):
         return self._a1 * x1 + self._c12 * x2 + self._g1 * dr, self._a2 * x2 + self._g2 * dr
 
     def _calc_advanced(self, context: Context, value: AbstractValue) -> None:
-        x1, x2 = self.advanced_state(context)
-        value.set_value(np.vstack((x1, x2, -self._h1 * x1 + x2)))
+        xi = context.get_discrete_state(self._xi).value()
+        kernels.adm_advance(
+            xi, self._delta_tau_port.Eval(context), self._map_port.Eval(context), self._T, value.get_mutable_value()
+        )
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        x = self._advanced.Eval(context)
-        discrete_state.get_mutable_vector(self._xi).SetFromVector(np.concatenate((x[0], x[1])))
+        discrete_state.set_value(self._xi, self._advanced.Eval(context)[:2].ravel())
 
     def _make_calc(self, row: int):
         def calc(context: Context, output: BasicVector) -> None:

@@ -7,8 +7,13 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera, project, visibility_violations
+from drake_vsadmit import kernels
+from drake_vsadmit.geometry.camera import PinholeIntrinsics, visibility_violations
 from drake_vsadmit.noise import CAMERA_STREAM, SeededNoise, tick_index
+
+#: RigidTransform composition without pydrake's Python-side wrapper (which reshapes vector arguments): the same
+#: C++ product, about 1 µs less per call.
+_compose = getattr(RigidTransform.multiply, "__wrapped__", RigidTransform.multiply)
 
 
 class FeatureVisibilityError(RuntimeError):
@@ -57,11 +62,16 @@ class CameraFeatureSensor(LeafSystem):
             raise ValueError(f"CameraFeatureSensor: noise_std_px must be >= 0, got {noise_std_px}")
         self._body_index = int(body_index)
         self._X_BC = X_BC
-        self._p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
+        self._p_WA = np.ascontiguousarray(np.asarray(p_WA, dtype=float).reshape(-1, 3))
         self._intr = intrinsics
+        self._camera = (
+            intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px, float(intrinsics.width_px),
+            float(intrinsics.height_px),
+        )  # fmt: skip
         self._period = float(period_s)
         self._sigma = float(noise_std_px)
         n = len(self._p_WA)
+        self._s_buf, self._Z_buf = np.empty(2 * n), np.empty(n)
         self._noise = SeededNoise(seed, CAMERA_STREAM, 2 * n)
         self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self._s = self.DeclareDiscreteState(2 * n)
@@ -76,30 +86,28 @@ class CameraFeatureSensor(LeafSystem):
     def camera_pose(self, context: Context) -> RigidTransform:
         """X_WC from the body poses input."""
         X_WB = self._poses_port.Eval(context)[self._body_index]
-        return X_WB @ self._X_BC
+        return _compose(X_WB, self._X_BC)
 
     def measure(self, X_WC: RigidTransform) -> tuple[np.ndarray, np.ndarray]:
-        """Noise-free features s (2N, px) and depths Z (N, m) seen from camera pose X_WC."""
-        p = points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), self._p_WA)
-        Z = p[:, 2].copy()
-        s = np.full(2 * len(Z), np.nan)  # points behind the camera have no projection
-        front = Z > 0
-        s[np.repeat(front, 2)] = project(p[front], self._intr)
+        """Noise-free features s (2N, px) and depths Z (N, m) seen from camera pose X_WC (NaN features for
+        points behind the camera): points_in_camera and project of drake_vsadmit.geometry.camera, compiled."""
+        s, Z = np.empty_like(self._s_buf), np.empty_like(self._Z_buf)
+        kernels.camera_measure(X_WC.GetAsMatrix34(), self._p_WA, *self._camera, s, Z)
         return s, Z
 
     def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
-        t = context.get_time()
-        s_true, Z = self.measure(self.camera_pose(context))
-        problems = visibility_violations(s_true, Z, self._intr)
-        if problems:
-            p_WC = self.camera_pose(context).translation()
+        X_WC = self.camera_pose(context)
+        s_true, Z = self._s_buf, self._Z_buf
+        if not kernels.camera_measure(X_WC.GetAsMatrix34(), self._p_WA, *self._camera, s_true, Z):
+            t = context.get_time()
+            problems = visibility_violations(s_true, Z, self._intr)
             raise FeatureVisibilityError(
-                f"CameraFeatureSensor at t = {t:.4f} s (camera at {np.round(p_WC, 4).tolist()} m in world): "
-                + "; ".join(problems)
+                f"CameraFeatureSensor at t = {t:.4f} s (camera at {np.round(X_WC.translation(), 4).tolist()} m in "
+                "world): " + "; ".join(problems)
             )
         s = s_true
         if self._sigma > 0.0:
-            s = s_true + self._sigma * self._noise.sample(tick_index(t, self._period))
-        discrete_state.get_mutable_vector(self._s).SetFromVector(s)
-        discrete_state.get_mutable_vector(self._s_true).SetFromVector(s_true)
-        discrete_state.get_mutable_vector(self._Z).SetFromVector(Z)
+            s = s_true + self._sigma * self._noise.sample(tick_index(context.get_time(), self._period))
+        discrete_state.set_value(self._s, s)
+        discrete_state.set_value(self._s_true, s_true)
+        discrete_state.set_value(self._Z, Z)

@@ -6,9 +6,10 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
+from drake_vsadmit import kernels
 from drake_vsadmit.config import TrajectoryConfig
-from drake_vsadmit.geometry.camera import PinholeIntrinsics, features_of_translating_camera
-from drake_vsadmit.geometry.trajectory import desired_force, desired_tool_position
+from drake_vsadmit.geometry.camera import PinholeIntrinsics
+from drake_vsadmit.geometry.trajectory import desired_force
 
 
 class DesiredTrajectory(LeafSystem):
@@ -55,36 +56,48 @@ class DesiredTrajectory(LeafSystem):
         self._R_WT = np.asarray(R_WT, dtype=float)
         self._R_WC = self._R_WT @ X_TC.rotation().matrix()
         self._p_TC_W = self._R_WT @ X_TC.translation()
-        self._p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
+        self._p_WA = np.ascontiguousarray(np.asarray(p_WA, dtype=float).reshape(-1, 3))
         self._intr = intrinsics
         m = 2 * len(self._p_WA)
+        # desired_tool_position and features_of_translating_camera, compiled; their parameters packed once.
+        self._path = np.array(
+            [cfg.hold_end_s, cfg.approach_end_s, cfg.approach_cubic_m_per_s3, *cfg.approach_target_W_m,
+             cfg.circle_radius_m, cfg.circle_rate_rad_per_s, *cfg.circle_center_W_m], dtype=float,
+        )  # fmt: skip
+        self._camera = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
+        # The outputs are a function of time alone: every port of one instant reads one evaluation, memoized by
+        # its time (exact: the time is the whole key), [p_d, ṗ_d, p̈_d, s_d, ṡ_d, s̈_d, Z_d].
+        self._values = [np.empty(3), np.empty(3), np.empty(3), np.empty(m), np.empty(m), np.empty(m), np.empty(m // 2)]
+        self._values_t = np.nan
         ticket = {self.time_ticket()}
         for i, name in enumerate(("p_d", "p_d_dot", "p_d_ddot")):
-            self.DeclareVectorOutputPort(name, 3, self._make_position_calc(i), prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort(name, 3, self._make_calc(i), prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("F_d", 1, self._calc_force, prerequisites_of_calc=ticket)
         for i, name in enumerate(("s_d", "s_d_dot", "s_d_ddot")):
-            self.DeclareVectorOutputPort(name, m, self._make_feature_calc(i), prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("Z_d", m // 2, self._make_feature_calc(3), prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort(name, m, self._make_calc(3 + i), prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("Z_d", m // 2, self._make_calc(6), prerequisites_of_calc=ticket)
 
     @property
     def R_WC(self) -> np.ndarray:
         """The camera orientation held along the task."""
         return self._R_WC
 
+    def _evaluate(self, t: float) -> list[np.ndarray]:
+        if t != self._values_t:
+            p, v, a, s, sd, sdd, Z = self._values
+            kernels.desired_tool_position(t, self._path, p, v, a)
+            kernels.translating_camera_features(self._R_WC, p + self._p_TC_W, v, a, self._p_WA, *self._camera, s, sd,
+                                                sdd, Z)  # fmt: skip
+            self._values_t = t
+        return self._values
+
     def features_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """s_d, ṡ_d, s̈_d, Z_d at time t (what the ports output)."""
-        p, v, a = desired_tool_position(t, self._cfg)
-        return features_of_translating_camera(self._R_WC, p + self._p_TC_W, v, a, self._p_WA, self._intr)
+        return tuple(x.copy() for x in self._evaluate(float(t))[3:])
 
-    def _make_position_calc(self, i: int):
+    def _make_calc(self, i: int):
         def calc(context: Context, output: BasicVector) -> None:
-            output.SetFromVector(desired_tool_position(context.get_time(), self._cfg)[i])
-
-        return calc
-
-    def _make_feature_calc(self, i: int):
-        def calc(context: Context, output: BasicVector) -> None:
-            output.SetFromVector(self.features_at(context.get_time())[i])
+            output.SetFromVector(self._evaluate(context.get_time())[i])
 
         return calc
 

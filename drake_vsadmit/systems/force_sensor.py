@@ -8,7 +8,30 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialAcceleration, SpatialForce, SpatialVelocity
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
+from drake_vsadmit import kernels
 from drake_vsadmit.noise import FORCE_STREAM, SeededNoise, tick_index
+
+
+def contact_normal_force(
+    R_WT: np.ndarray,
+    f_reaction_T: np.ndarray,
+    p_TTcm_T: np.ndarray,
+    w_WT: np.ndarray,
+    A_WT: SpatialAcceleration,
+    mass_kg: float,
+    g_W: np.ndarray,
+    n_W: np.ndarray,
+) -> float:
+    """n · f_contact [N] with f_contact = m (a_WTcm - g) - R_WT f_reaction: the weld's reaction on the tool
+    (force part, in the tool frame T) less the tool's own weight and inertia (centre of mass at p_TTcm_T).
+
+    The numpy reference of ForceSensor's compiled path (:func:`drake_vsadmit.kernels.normal_force`).
+    """
+    f_reaction_W = R_WT @ f_reaction_T
+    p_TTcm_W = R_WT @ p_TTcm_T
+    a_WTcm = A_WT.Shift(p_TTcm_W, w_WT).translational()
+    f_contact_W = mass_kg * (a_WTcm - g_W) - f_reaction_W
+    return float(n_W @ f_contact_W)
 
 
 class ForceSensor(LeafSystem):
@@ -56,13 +79,14 @@ class ForceSensor(LeafSystem):
         self._joint = int(joint_index)
         self._body = int(tool_body_index)
         self._mass = float(tool_mass_kg)
-        self._p_TTcm_T = np.asarray(p_TTcm_T, dtype=float)
+        self._p_TTcm_T = np.ascontiguousarray(p_TTcm_T, dtype=float)  # contiguous: what the kernels take
         n = np.asarray(n_W, dtype=float)
         self._n_W = n / np.linalg.norm(n)
-        self._g_W = np.asarray(gravity_W, dtype=float)
+        self._g_W = np.ascontiguousarray(gravity_W, dtype=float)
         self._period = float(period_s)
         self._sigma = float(noise_std_N)
         self._noise = SeededNoise(seed, FORCE_STREAM, 1)
+        self._F_buf = np.empty(1)
         self._reaction_port = self.DeclareAbstractInputPort("reaction_forces", AbstractValue.Make([SpatialForce()]))
         self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         self._velocities_port = self.DeclareAbstractInputPort(
@@ -85,12 +109,12 @@ class ForceSensor(LeafSystem):
         V_WT = self._velocities_port.Eval(context)[self._body]
         A_WT = self._accelerations_port.Eval(context)[self._body]
         # The weld's child frame Jc coincides with the tool body frame T for URDF fixed joints; the force
-        # part of a spatial force is the same at every point, only its frame matters.
-        f_reaction_W = X_WT.rotation().matrix() @ F_TJc_Jc.translational()
-        p_TTcm_W = X_WT.rotation().matrix() @ self._p_TTcm_T
-        a_WTcm = A_WT.Shift(p_TTcm_W, V_WT.rotational()).translational()
-        f_contact_W = self._mass * (a_WTcm - self._g_W) - f_reaction_W
-        return float(self._n_W @ f_contact_W)
+        # part of a spatial force is the same at every point, only its frame matters.  contact_normal_force,
+        # compiled.
+        return kernels.normal_force(
+            X_WT.GetAsMatrix34(), F_TJc_Jc.translational(), self._p_TTcm_T, V_WT.rotational(), A_WT.get_coeffs(),
+            self._mass, self._g_W, self._n_W,
+        )  # fmt: skip
 
     def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
         F = self.normal_force(context)
@@ -99,5 +123,8 @@ class ForceSensor(LeafSystem):
         F_meas = F
         if self._sigma > 0.0:
             F_meas = F + self._sigma * self._noise.sample(tick_index(context.get_time(), self._period))[0]
-        discrete_state.get_mutable_vector(self._meas).SetAtIndex(0, F_meas)
-        discrete_state.get_mutable_vector(self._true).SetAtIndex(0, F)
+        buf = self._F_buf
+        buf[0] = F_meas
+        discrete_state.set_value(self._meas, buf)
+        buf[0] = F
+        discrete_state.set_value(self._true, buf)

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
+from drake_vsadmit import kernels
 from drake_vsadmit.control_law import ControlOutput, feature_space_pinv_solve
 from drake_vsadmit.robot import ArmModel, FeatureDynamics
 
 ADAPTIVE_LAWS = ("leakage", "integral", "static")
+_LAW_CODES = {"leakage": kernels.LAW_LEAKAGE, "integral": kernels.LAW_INTEGRAL, "static": kernels.LAW_STATIC}
 
 
 def sliding_variable(
@@ -154,6 +156,14 @@ class LTASMC(LeafSystem):
         n = model.num_joints
         self._n = n
         self._zero_m = np.zeros(m)
+        # The functions above, compiled (drake_vsadmit.kernels), with their constants packed once.
+        self._P = np.ascontiguousarray([self._lam, self._phi, self._h1, self._h2, self._a])
+        self._G = np.ascontiguousarray(
+            [np.exp(-self._mu * self._period), (-np.expm1(-self._mu * self._period)) / self._mu, self._a]
+        )
+        self._law_code = _LAW_CODES[adaptive_law]
+        self._e_c_buf, self._r_buf, self._k_used, self._b, self._k_next = (np.empty(m) for _ in range(5))
+        self._JtJ, self._Jtb, self._tau_buf = np.empty((n, n)), np.empty(n), np.empty(n)
         self._state_port = self.DeclareVectorInputPort("state", 2 * n)
         self._s_port = self.DeclareVectorInputPort("s", m)
         self._Z_port = self.DeclareVectorInputPort("Z", m // 2)
@@ -195,37 +205,45 @@ class LTASMC(LeafSystem):
 
     def control(self, context: Context) -> ControlOutput:
         """One control law evaluation from the current inputs and gains (what an update stores)."""
+        tau, e_c, r, k_next, map_T = self._compute(context)
+        return ControlOutput(
+            tau=tau.copy(), e_c=e_c.copy(), r=r.copy(), k_next=k_next.copy(), feature_accel_map=map_T.T.copy()
+        )
+
+    def _compute(self, context: Context) -> tuple[np.ndarray, ...]:
+        """τ, e_c, r, k⁺ (arrays the next call overwrites) and (J_s M̂⁻¹)ᵀ: :func:`sliding_variable`,
+        :func:`feature_acceleration_command`, :func:`computed_torque` and :func:`update_gain`, compiled."""
         x = self._state_port.Eval(context)
         s, Z = self._s_port.Eval(context), self._Z_port.Eval(context)
-        s_r, s_r_dot, s_r_ddot = (p.Eval(context) for p in (self._s_r_port, self._s_r_dot_port, self._s_r_ddot_port))
+        s_r, s_r_dot = self._s_r_port.Eval(context), self._s_r_dot_port.Eval(context)
+        s_r_ddot = self._s_r_ddot_port.Eval(context)
         if self._use_adm:
-            xi1, xi2, xi1_dot = (p.Eval(context) for p in (self._xi1_port, self._xi2_port, self._xi1_dot_port))
+            xi1, xi2 = self._xi1_port.Eval(context), self._xi2_port.Eval(context)
+            xi1_dot = self._xi1_dot_port.Eval(context)
         else:
             xi1 = xi2 = xi1_dot = self._zero_m
         F = self._F_port.Eval(context)
-        n = self._n
-        q, v = x[:n], x[n:]
-        fd = self._model.evaluate(q, v, s, Z)
+        fd = self._model.evaluate_state(x, s, Z)
         k = context.get_discrete_state(self._k).value()
-        e_c, e_c_dot, r = sliding_variable(s - s_r, fd.s_dot - s_r_dot, xi1, xi1_dot, self._lam)
-        if self._law == "static":
-            k = self._a * np.abs(r)
-        v_cmd = feature_acceleration_command(
-            s_r_ddot, xi1_dot, xi2, e_c_dot, r, k, self._lam, self._phi, self._h1, self._h2
-        )
-        tau = computed_torque(fd, v_cmd, float(F[0]), self._n_W)
-        if not np.all(np.isfinite(tau)):
+        e_c, r, k_used, b = self._e_c_buf, self._r_buf, self._k_used, self._b
+        kernels.sliding_mode_law(s, s_r, s_r_dot, s_r_ddot, xi1, xi2, xi1_dot, fd.s_dot, fd.Jdot_s_v, fd.J_s, k,
+                                 self._P, self._law_code, e_c, r, k_used, b, self._JtJ, self._Jtb)  # fmt: skip
+        # J_s⁺ b as feature_space_pinv_solve computes it: the normal equations, or the minimum-norm solution.
+        qdd = kernels.solve(self._JtJ, self._Jtb) if self._n <= 6 else feature_space_pinv_solve(fd.J_s, b)
+        tau = self._tau_buf
+        if not kernels.computed_torque(fd.M, qdd, fd.Cv, fd.tau_g, fd.J_tip, self._n_W, float(F[0]), tau):
+            n = self._n
             raise RuntimeError(
-                f"LTASMC: non-finite torque {tau} at t = {context.get_time():.4f} s (q = {q}, s = {s}, Z = {Z})"
+                f"LTASMC: non-finite torque {tau} at t = {context.get_time():.4f} s (q = {x[:n]}, s = {s}, Z = {Z})"
             )
-        feature_accel_map = np.linalg.solve(fd.M, fd.J_s.T).T
-        k_next = update_gain(k, r, self._law, self._mu, self._a, self._period)
-        return ControlOutput(tau=tau, e_c=e_c, r=r, k_next=k_next, feature_accel_map=feature_accel_map)
+        map_T = kernels.solve(fd.M, fd.J_s.T)
+        kernels.update_gain(k_used, r, self._law_code, self._G, self._period, self._k_next)
+        return tau, e_c, r, self._k_next, map_T
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        out = self.control(context)
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(out.tau)
-        discrete_state.get_mutable_vector(self._map).SetFromVector(out.feature_accel_map.ravel())
-        discrete_state.get_mutable_vector(self._r).SetFromVector(out.r)
-        discrete_state.get_mutable_vector(self._k).SetFromVector(out.k_next)
-        discrete_state.get_mutable_vector(self._e_c).SetFromVector(out.e_c)
+        tau, e_c, r, k_next, map_T = self._compute(context)
+        discrete_state.set_value(self._tau, tau)
+        discrete_state.set_value(self._map, map_T.T.ravel())
+        discrete_state.set_value(self._r, r)
+        discrete_state.set_value(self._k, k_next)
+        discrete_state.set_value(self._e_c, e_c)

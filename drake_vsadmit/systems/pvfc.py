@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
+from drake_vsadmit import kernels
 from drake_vsadmit.control_law import ControlOutput, feature_space_pinv_solve
 from drake_vsadmit.robot import ArmModel
 
@@ -91,6 +92,9 @@ class PVFC(LeafSystem):
         n = model.num_joints
         m = int(num_features)
         self._n = n
+        self._zero3 = np.zeros(3)
+        self._e_s_buf, self._b = np.empty(m), np.empty(m)
+        self._JtJ, self._Jtb, self._tau_buf = np.empty((n, n)), np.empty(n), np.empty(n)
         self._state_port = self.DeclareVectorInputPort("state", 2 * n)
         self._s_port = self.DeclareVectorInputPort("s", m)
         self._Z_port = self.DeclareVectorInputPort("Z", m // 2)
@@ -118,37 +122,37 @@ class PVFC(LeafSystem):
 
     def control(self, context: Context) -> ControlOutput:
         """τ, e_c = e_s and the force error e_f from the current inputs and force integral."""
+        tau, e_s, e_f = self._compute(context)
+        return ControlOutput(tau=tau.copy(), e_c=e_s.copy(), e_f=e_f)
+
+    def _compute(self, context: Context) -> tuple[np.ndarray, np.ndarray, float]:
+        """τ, e_s (arrays the next call overwrites) and e_f: :func:`pvfc_torque` with the PD and PI of
+        eqs. (56)-(57), compiled (drake_vsadmit.kernels) around numpy's own solves."""
         x, s, Z = self._state_port.Eval(context), self._s_port.Eval(context), self._Z_port.Eval(context)
-        s_d, s_d_dot, s_d_ddot = (p.Eval(context) for p in (self._s_d_port, self._s_d_dot_port, self._s_d_ddot_port))
+        s_d, s_d_dot = self._s_d_port.Eval(context), self._s_d_dot_port.Eval(context)
+        s_d_ddot = self._s_d_ddot_port.Eval(context)
         F_d, F = self._F_d_port.Eval(context), self._F_port.Eval(context)
-        n = self._n
-        fd = self._model.evaluate(x[:n], x[n:], s, Z)
+        fd = self._model.evaluate_state(x, s, Z)
         K_dv, K_pv, K_pf, K_if = self._gains
-        e_s = s - s_d
-        a_vision = s_d_ddot - K_dv * (fd.s_dot - s_d_dot) - K_pv * e_s
+        e_s, b = self._e_s_buf, self._b
+        kernels.pvfc_vision(s, s_d, s_d_dot, s_d_ddot, fd.s_dot, fd.Jdot_s_v, K_dv, K_pv, fd.J_s, e_s, b,
+                            self._JtJ, self._Jtb)  # fmt: skip
         e_f = float(F_d[0] - F[0])
         integral = context.get_discrete_state(self._integral).value()[0]
         a_force = K_pf * e_f + K_if * integral
-        tau = pvfc_torque(
-            fd.M,
-            fd.Cv,
-            fd.tau_g,
-            fd.J_s,
-            fd.Jdot_s_v,
-            self._model.tool_jacobian(),
-            fd.J_tip,
-            self._n_W,
-            a_vision,
-            a_force,
-            float(F[0]),
-        )
-        if not np.all(np.isfinite(tau)):
+        # pvfc_torque: q̈_vision = J_s⁺ (a_vision - J̇_s q̇), q̈_force = J⁺ [a_force n; 0].
+        qdd_vision = kernels.solve(self._JtJ, self._Jtb) if self._n <= 6 else feature_space_pinv_solve(fd.J_s, b)
+        wrench_acc = np.concatenate((a_force * self._n_W, self._zero3))
+        qdd_force = kernels.lstsq(self._model.tool_jacobian(), wrench_acc)
+        tau = self._tau_buf
+        if not kernels.computed_torque(fd.M, qdd_vision - qdd_force, fd.Cv, fd.tau_g, fd.J_tip, self._n_W, float(F[0]),
+                                       tau):  # fmt: skip
             raise RuntimeError(f"PVFC: non-finite torque {tau} at t = {context.get_time():.4f} s")
-        return ControlOutput(tau=tau, e_c=e_s, e_f=e_f)
+        return tau, e_s, e_f
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        out = self.control(context)
+        tau, e_s, e_f = self._compute(context)
         integral = context.get_discrete_state(self._integral).value()[0]
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(out.tau)
-        discrete_state.get_mutable_vector(self._e_s).SetFromVector(out.e_c)
-        discrete_state.get_mutable_vector(self._integral).SetAtIndex(0, integral + out.e_f * self._period)
+        discrete_state.set_value(self._tau, tau)
+        discrete_state.set_value(self._e_s, e_s)
+        discrete_state.get_mutable_vector(self._integral).SetAtIndex(0, integral + e_f * self._period)

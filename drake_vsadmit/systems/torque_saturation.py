@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
+from drake_vsadmit import kernels
 from drake_vsadmit.noise import TORQUE_STREAM, SeededNoise, tick_index
 
 
@@ -42,8 +43,8 @@ class TorqueSaturation(LeafSystem):
         seed: int = 0,
     ):
         super().__init__()
-        self._lo = np.asarray(tau_min, dtype=float)
-        self._hi = np.asarray(tau_max, dtype=float)
+        self._lo = np.ascontiguousarray(tau_min, dtype=float)  # contiguous: what the compiled kernels take
+        self._hi = np.ascontiguousarray(tau_max, dtype=float)
         n = len(self._lo)
         if len(self._hi) != n or n == 0:
             raise ValueError(
@@ -59,6 +60,7 @@ class TorqueSaturation(LeafSystem):
         self._fraction = float(disturbance_fraction)
         self._period = float(period_s)
         self._noise = SeededNoise(seed, TORQUE_STREAM, n)
+        self._out, self._no_draw = np.empty(n), np.zeros(n)
         self._tau_port = self.DeclareVectorInputPort("tau", n)
         deps = {self.all_input_ports_ticket()}
         if self._fraction > 0.0:
@@ -76,11 +78,10 @@ class TorqueSaturation(LeafSystem):
         discrete_state.get_mutable_vector(self._w).SetFromVector(self._noise.sample(k))
 
     def _calc_applied(self, context: Context, output: BasicVector) -> None:
-        sat = saturate(self._tau_port.Eval(context), self._lo, self._hi)
-        if self._fraction > 0.0:
-            sat = sat + self._fraction * np.abs(sat) * context.get_discrete_state(self._w).value()
-        output.SetFromVector(sat)
+        w = context.get_discrete_state(self._w).value() if self._fraction > 0.0 else self._no_draw
+        kernels.saturate(self._tau_port.Eval(context), self._lo, self._hi, self._fraction, w, self._out)
+        output.SetFromVector(self._out)
 
     def _calc_delta(self, context: Context, output: BasicVector) -> None:
-        tau = self._tau_port.Eval(context)
-        output.SetFromVector(saturate(tau, self._lo, self._hi) - tau)
+        kernels.saturation_loss(self._tau_port.Eval(context), self._lo, self._hi, self._out)
+        output.SetFromVector(self._out)

@@ -8,6 +8,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
 from scipy.linalg import expm
 
+from drake_vsadmit import kernels
 from drake_vsadmit.geometry.camera import (
     PinholeIntrinsics,
     features_of_translating_camera,
@@ -117,10 +118,13 @@ class VisionAdmittanceReference(LeafSystem):
         R_WT = np.asarray(R_WT, dtype=float)
         self._R_WC = R_WT @ X_TC.rotation().matrix()
         self._p_TC_W = R_WT @ X_TC.translation()
-        self._p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
+        self._p_WA = np.ascontiguousarray(np.asarray(p_WA, dtype=float).reshape(-1, 3))
         self._intr = intrinsics
+        self._camera = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
         self._mapping = mapping
         m = 2 * len(self._p_WA)
+        self._m = m
+        self._x_next = np.empty(4)
         self._p_d_port = self.DeclareVectorInputPort("p_d", 3)
         self._p_d_dot_port = self.DeclareVectorInputPort("p_d_dot", 3)
         self._p_d_ddot_port = self.DeclareVectorInputPort("p_d_ddot", 3)
@@ -131,28 +135,30 @@ class VisionAdmittanceReference(LeafSystem):
         self._x = self.DeclareDiscreteState(4)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         deps = {self.xd_ticket(), *(self.input_port_ticket(p.get_index()) for p in motion_ports)}
-        # s_r, ṡ_r, s̈_r are computed together once per context change, then sliced by the ports.
+        # s_r, ṡ_r, s̈_r and p_r are computed together once per context change, then sliced by the ports.
         self._features_cache = self.DeclareCacheEntry(
-            "reference features [s_r; s_r_dot; s_r_ddot]",
-            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros((3, m))), calc=self._calc_features_cache),
+            "reference features and position [s_r; s_r_dot; s_r_ddot; p_r]",
+            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(3 * m + 3)), calc=self._calc_features_cache),
             prerequisites_of_calc=deps,
         )
         cache_dep = {self._features_cache.ticket()}
         for i, name in enumerate(("s_r", "s_r_dot", "s_r_ddot")):
-            self.DeclareVectorOutputPort(name, m, self._make_feature_calc(i), prerequisites_of_calc=cache_dep)
-        self.DeclareVectorOutputPort("p_r", 3, self._calc_p_r, prerequisites_of_calc=deps)
+            self.DeclareVectorOutputPort(
+                name, m, self._make_slice_calc(slice(i * m, (i + 1) * m)), prerequisites_of_calc=cache_dep
+            )
+        self.DeclareVectorOutputPort(
+            "p_r", 3, self._make_slice_calc(slice(3 * m, 3 * m + 3)), prerequisites_of_calc=cache_dep
+        )
         self.DeclareVectorOutputPort("e_p", 1, self._calc_e_p, prerequisites_of_calc={self.xd_ticket()})
 
     # -- state update ------------------------------------------------------------------------------------
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        e, ed, integral, _ = context.get_discrete_state(self._x).value()
-        e_f = self._F_d_port.Eval(context)[0] - self._F_port.Eval(context)[0]
-        if not np.isfinite(e_f):
+        x = context.get_discrete_state(self._x).value()
+        F_d, F = self._F_d_port.Eval(context)[0], self._F_port.Eval(context)[0]
+        # x⁺ = Ad [e, ė] + Bd u, ∫e_f += e_f T and the mean ë over the period, compiled.
+        if not kernels.admittance_step(self._Ad, self._Bd, x, F_d, F, self.k_p, self.k_j, self._period, self._x_next):
             raise RuntimeError(f"VisionAdmittanceReference: non-finite force error at t = {context.get_time():.4f} s")
-        u = self.k_p * e_f + self.k_j * integral
-        x = self._Ad @ np.array([e, ed]) + self._Bd * u
-        edd_mean = (x[1] - ed) / self._period
-        discrete_state.get_mutable_vector(self._x).SetFromVector([x[0], x[1], integral + e_f * self._period, edd_mean])
+        discrete_state.set_value(self._x, self._x_next)
 
     # -- outputs -------------------------------------------------------------------------------------------
     def admittance_state(self, context: Context) -> tuple[float, float, float]:
@@ -196,16 +202,24 @@ class VisionAdmittanceReference(LeafSystem):
         return s_d + g * e, sd_d + gd * e + g * ed, sdd_d + gdd * e + 2.0 * gd * ed + g * edd
 
     def _calc_features_cache(self, context: Context, value: AbstractValue) -> None:
-        value.set_value(np.vstack(self.reference_features(context)))
+        out = value.get_mutable_value()
+        if self._mapping == "exact":  # reference_motion and reference_features, compiled
+            e, ed, _, edd = context.get_discrete_state(self._x).value()
+            kernels.reference_features(
+                self._R_WC, self._p_TC_W, self._p_d_port.Eval(context), self._p_d_dot_port.Eval(context),
+                self._p_d_ddot_port.Eval(context), self._n_W, self._p_WA, e, ed, edd, *self._camera, out,
+            )  # fmt: skip
+            return
+        m = self._m
+        s, sd, sdd = self.reference_features(context)
+        out[:m], out[m : 2 * m], out[2 * m : 3 * m] = s, sd, sdd
+        out[3 * m :] = self.reference_motion(context)[0]
 
-    def _make_feature_calc(self, i: int):
+    def _make_slice_calc(self, rows: slice):
         def calc(context: Context, output: BasicVector) -> None:
-            output.SetFromVector(self._features_cache.Eval(context)[i])
+            output.SetFromVector(self._features_cache.Eval(context)[rows])
 
         return calc
-
-    def _calc_p_r(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self.reference_motion(context)[0])
 
     def _calc_e_p(self, context: Context, output: BasicVector) -> None:
         output.SetAtIndex(0, context.get_discrete_state(self._x).value()[0])
