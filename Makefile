@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 6
 REPORT_SEEDS ?= 20
 
-.PHONY: run report test lint bench clean
+.PHONY: run report studies test lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,9 @@ run: $(STAMP)
 
 report: $(STAMP)
 	$(BIN)/vsadmit paper --seeds $(REPORT_SEEDS) --out results/report --report docs/results.md
+
+studies: $(STAMP)
+	$(BIN)/vsadmit studies --out results/studies --doc docs/studies.md
 
 test: $(STAMP)
 	$(BIN)/ruff check .

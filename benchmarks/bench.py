@@ -170,14 +170,14 @@ def child_profile(spec: dict) -> dict:
     import pydrake.all  # noqa: F401  (all of pydrake first: patching LeafSystem before it would break it)
     import pydrake.systems.framework as fw
 
-    stack: list[list] = []  # [system, time of the callbacks it triggered]
+    stack: list[list] = []  # [system, time of the callbacks it triggered, inside one of its Evals]
     time_of: defaultdict = defaultdict(float)
     calls: Counter = Counter()
     evals: Counter = Counter()
 
     def timed(system, fn):
         def wrapper(*args):
-            frame = [system, 0.0]
+            frame = [system, 0.0, False]
             stack.append(frame)
             start = time.perf_counter()
             try:
@@ -210,9 +210,15 @@ def child_profile(spec: dict) -> dict:
 
     def counting(method):
         def wrapper(self, *args, **kwargs):
-            if stack:
-                evals[stack[-1][0]] += 1
-            return method(self, *args, **kwargs)
+            frame = stack[-1] if stack else None
+            if frame is None or frame[2]:  # an Eval that pydrake's own Eval makes is not counted again
+                return method(self, *args, **kwargs)
+            evals[frame[0]] += 1
+            frame[2] = True
+            try:
+                return method(self, *args, **kwargs)
+            finally:
+                frame[2] = False
 
         return wrapper
 
@@ -438,12 +444,15 @@ def time_trees(trees: list[Path], repeat: int, duration: float) -> None:
             env = {**os.environ, "PYTHONPATH": str(tree)}
             results[tree].append(run_child("run", spec, env=env, cwd=tree))
     ticks = duration / 1e-3
-    print("| tree | ms per tick, median (min-max) | CPU ms per tick |")
-    print("|---|---|---|")
+    first = results[trees[0]]
+    print(f"| tree | ms per tick, median (min-max) | CPU ms per tick | vs {trees[0].name}, median of paired ratios |")
+    print("|---|---|---|---|")
     for tree, rows in results.items():
         walls = [r["wall_s"] / ticks * 1e3 for r in rows]
+        # Each round runs every tree once, in turn: the ratio within a round cancels the machine's drift.
+        ratio = statistics.median(r["wall_s"] / f["wall_s"] for r, f in zip(rows, first, strict=True))
         print(f"| {tree.name} | {statistics.median(walls):.3f} ({min(walls):.3f}-{max(walls):.3f}) | "
-              f"{_median(rows, 'cpu_s') / ticks * 1e3:.3f} |")  # fmt: skip
+              f"{_median(rows, 'cpu_s') / ticks * 1e3:.3f} | {ratio:.3f} |")  # fmt: skip
 
 
 def main() -> None:

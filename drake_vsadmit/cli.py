@@ -213,6 +213,26 @@ def cmd_sweep_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_studies(args: argparse.Namespace) -> int:
+    import time  # noqa: PLC0415
+
+    from drake_vsadmit.studies import STUDIES, measure_scaling, run_studies, write_studies_doc  # noqa: PLC0415
+
+    known = [s.name for s in STUDIES]
+    unknown = [n for n in args.only or [] if n not in known]
+    if unknown:
+        raise ConfigError(f"invalid --only {unknown[0]!r}; allowed: {known}")
+    start = time.perf_counter()
+    out = Path(args.out)
+    runs = [] if args.doc_only else run_studies(out, names=args.only, workers=args.workers)
+    scaling = [] if args.doc_only or args.no_scaling else measure_scaling(out)
+    command = "vsadmit studies " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["studies"] else "vsadmit studies"
+    doc = write_studies_doc(out, Path(args.doc), runs, scaling, command.strip(), time.perf_counter() - start)
+    failed = sum(r.failed for r in runs)
+    print(f"wrote {doc} ({time.perf_counter() - start:.0f} s; {sum(r.runs for r in runs)} runs, {failed} failed)")
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, with its errors as one line and exit code 2 (like every other bad input)."""
 
@@ -398,6 +418,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep_plot.add_argument("dir", help="a sweep folder written by `vsadmit sweep`")
     sweep_plot.set_defaults(func=cmd_sweep_plot)
+    studies = sub.add_parser(
+        "studies",
+        parents=[common],
+        help="the studies of studies/*.yaml (camera rate and latency, stiffness, friction, torque limits, noise, "
+        "rendered camera) and docs/studies.md",
+        description="Run (or resume) the sweeps of studies/*.yaml into OUT/<spec>/ and write the report of what "
+        "they show (tables, figures, paragraphs computed from the runs).",
+    )
+    studies.add_argument("--out", default="results/studies", help="sweep folders (default: results/studies)")
+    studies.add_argument("--doc", default="docs/studies.md", help="the report (default: docs/studies.md)")
+    studies.add_argument("--only", action="append", metavar="NAME", help="run only this study (repeatable)")
+    studies.add_argument("--workers", type=_COUNT, default=None, help="worker processes (default: all cores)")
+    studies.add_argument("--no-scaling", action="store_true", help="skip the runs-per-minute measurement")
+    studies.add_argument("--doc-only", action="store_true", help="rewrite the report from OUT without running")
+    studies.set_defaults(func=cmd_studies)
     return parser
 
 

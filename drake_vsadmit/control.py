@@ -30,6 +30,7 @@ from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, Out
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.controllers import build_controller
+from drake_vsadmit.faults import CameraFaults, ForceFaults
 from drake_vsadmit.rendered_camera import AddRenderedFeatureCamera, RenderedCameraParams, RenderedFeatureCamera
 from drake_vsadmit.robot import ArmModel, intrinsics_of
 from drake_vsadmit.systems import (
@@ -53,6 +54,8 @@ SIGNAL_SOURCES: dict[str, tuple[str, str]] = {
     "s_r": ("reference", "s_r"),
     "F_n": ("force_sensor", "F_n"),
     "F_meas": ("force_sensor", "F_meas"),
+    "F_t": ("force_sensor", "F_t"),
+    "force_valid": ("force_sensor", "force_valid"),
     "F_d": ("desired_trajectory", "F_d"),
     "p_d": ("desired_trajectory", "p_d"),
     "p_r": ("reference", "p_r"),
@@ -61,6 +64,7 @@ SIGNAL_SOURCES: dict[str, tuple[str, str]] = {
     "e_c": ("controller", "e_c"),
     "xi": ("auxiliary_dynamics", "xi"),
     "valid": ("camera", "valid"),
+    "feature_age_s": ("camera", "frame_time_s"),  # logged as the frame time; the age is t - it (signals.py)
 }
 
 
@@ -166,6 +170,12 @@ def AddVisionAdmittanceControl(
     cam = config.camera
     rendered = None
     if cam.mode == "rendered":
+        f = config.faults
+        if cam.latency_s or f.camera_drop_probability or f.camera_outages_s or f.occlusions:
+            raise ValueError(
+                "AddVisionAdmittanceControl: camera.latency_s and the camera faults are not (yet) modelled for the "
+                "rendered camera; use camera.mode: analytic for them"
+            )
         if scene_graph is None:
             raise ValueError("AddVisionAdmittanceControl: camera.mode 'rendered' needs the plant's scene_graph")
         rendered = AddRenderedFeatureCamera(
@@ -193,6 +203,13 @@ def AddVisionAdmittanceControl(
                 period_s=cam.sample_period_s,
                 noise_std_px=cam.pixel_noise_std_px,
                 seed=config.seed,
+                latency_s=cam.latency_s,
+                delivery_period_s=config.control.period_s,
+                faults=CameraFaults(
+                    drop_probability=config.faults.camera_drop_probability,
+                    outages_s=tuple(tuple(w) for w in config.faults.camera_outages_s),
+                    occlusions=tuple(tuple(w) for w in config.faults.occlusions),
+                ),
             ),
         )
     tool = force_sensor_joint.child_body()
@@ -209,6 +226,11 @@ def AddVisionAdmittanceControl(
             period_s=config.force_sensor.sample_period_s,
             noise_std_N=config.force_sensor.noise_std_N,
             seed=config.seed,
+            faults=ForceFaults(
+                bias_N=config.faults.force_bias_N,
+                drift_N_per_s=config.faults.force_drift_N_per_s,
+                dropouts_s=tuple(tuple(w) for w in config.faults.force_dropouts_s),
+            ),
         ),
     )
     a = config.admittance
@@ -242,6 +264,7 @@ def AddVisionAdmittanceControl(
             disturbance_fraction=sat.disturbance_fraction,
             period_s=T,
             seed=config.seed,
+            joint_torque_scale=config.faults.joint_torque_scale or None,
         ),
     )
     adm = None

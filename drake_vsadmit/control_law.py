@@ -37,3 +37,38 @@ def feature_space_pinv_solve(J_s: np.ndarray, b: np.ndarray) -> np.ndarray:
     if J_s.shape[1] <= 6:
         return np.linalg.solve(J_s.T @ J_s, J_s.T @ b)
     return np.linalg.lstsq(J_s, b, rcond=1e-10)[0]
+
+
+@dataclass(frozen=True)
+class CameraLossPolicy:
+    """What a controller does when its camera fails (docs/modelling.md, "Faults").
+
+    The camera is lost when the frame the controller holds is older than ``timeout_s`` or fewer than
+    ``min_features`` features are valid.  With some features hidden but enough left, the law runs on the valid
+    ones (their rows of J_s).  Lost, the controller holds the joint positions it had when the camera went
+    (a computed-torque PD, q̈ = kp (q_hold - q) - kd q̇) and keeps its force loop; it returns to the feature
+    law with the first fresh frame that has enough features.
+    """
+
+    timeout_s: float = 0.1
+    min_features: int = 3
+    kp_per_s2: float = 50.0
+    kd_per_s: float = 15.0
+
+    @classmethod
+    def matching(cls, lam: float, phi: float, timeout_s: float, min_features: int) -> CameraLossPolicy:
+        """The hold PD with the feature loop's own poles -λ and -φ: kp = λ φ, kd = λ + φ."""
+        return cls(timeout_s, min_features, lam * phi, lam + phi)
+
+    def lost(self, age_s: float, valid: np.ndarray) -> bool:
+        return bool(age_s > self.timeout_s or np.count_nonzero(valid > 0.5) < self.min_features)
+
+
+def valid_rows(valid: np.ndarray) -> np.ndarray:
+    """(2N,) bool: the rows of s and J_s (u, v per feature) of the valid features."""
+    return np.repeat(np.asarray(valid) > 0.5, 2)
+
+
+def hold_acceleration(q: np.ndarray, v: np.ndarray, q_target: np.ndarray, kp: float, kd: float) -> np.ndarray:
+    """q̈ = kp (q_target - q) - kd q̇ [rad/s²]: the joint-space hold of the camera-loss policy."""
+    return kp * (np.asarray(q_target) - q) - kd * np.asarray(v)

@@ -16,6 +16,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_vsadmit.config import CONTROLLERS, Config, ControllerChoice
+from drake_vsadmit.control_law import CameraLossPolicy
 from drake_vsadmit.robot import ArmModel
 from drake_vsadmit.systems import ASMC, LTASMC, PVFC
 
@@ -30,6 +31,27 @@ def _adm_rates(config: Config, uses_adm: bool) -> dict[str, list[float] | None]:
     return {"h1": adm.h1, "h2": adm.h2} if uses_adm else {"h1": None, "h2": None}
 
 
+def camera_can_fail(config: Config) -> bool:
+    """Whether the configured camera can be late, drop frames or lose features (then the controllers get the
+    camera-loss inputs ``valid`` and ``frame_time_s``; the paper's camera never fails, and its controllers do
+    not pay for inputs they would not use)."""
+    f = config.faults
+    return bool(config.camera.latency_s > 0 or f.camera_drop_probability > 0 or f.camera_outages_s or f.occlusions)
+
+
+def _camera_loss(config: Config, kp: float, kd: float) -> CameraLossPolicy | None:
+    if not camera_can_fail(config):
+        return None
+    c = config.control
+    return CameraLossPolicy(timeout_s=c.camera_timeout_s, min_features=c.min_features, kp_per_s2=kp, kd_per_s=kd)
+
+
+def _sliding_loss(config: Config, lambda_: list[float], phi: list[float]) -> CameraLossPolicy | None:
+    # The hold PD with the feature loop's own nominal poles -λ, -φ.
+    lam, ph = min(lambda_), min(phi)
+    return _camera_loss(config, lam * ph, lam + ph)
+
+
 def _ltasmc(config: Config, model: ArmModel, n_W: np.ndarray, uses_adm: bool) -> LeafSystem:
     lt = config.ltasmc
     return LTASMC(
@@ -40,6 +62,7 @@ def _ltasmc(config: Config, model: ArmModel, n_W: np.ndarray, uses_adm: bool) ->
         k0=lt.k0,
         n_W=n_W,
         period_s=config.control.period_s,
+        camera_loss=_sliding_loss(config, lt.lambda_, lt.phi),
         **_adm_rates(config, uses_adm),
     )
 
@@ -55,6 +78,7 @@ def _asmc(config: Config, model: ArmModel, n_W: np.ndarray, uses_adm: bool) -> L
         n_W=n_W,
         period_s=config.control.period_s,
         law=c.law,
+        camera_loss=_sliding_loss(config, c.lambda_, c.phi),
         **_adm_rates(config, uses_adm),
     )
 
@@ -72,6 +96,7 @@ def _pvfc(config: Config, model: ArmModel, n_W: np.ndarray, uses_adm: bool) -> L
         n_W=n_W,
         period_s=config.control.period_s,
         num_features=2 * len(config.camera.features_W_m),
+        camera_loss=_camera_loss(config, pv.K_pv, pv.K_dv),  # the hold PD with PVFC's own vision gains
     )
 
 

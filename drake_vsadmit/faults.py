@@ -9,10 +9,34 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from drake_vsadmit.noise import FAULT_STREAM, SeededNoise
+
+
+@dataclass(frozen=True)
+class CameraFaults:
+    """What goes wrong with a camera: lost frames (probability per frame), outages and occlusions (windows as in
+    drake_vsadmit.config.FaultsConfig)."""
+
+    drop_probability: float = 0.0
+    outages_s: tuple[tuple[float, float], ...] = ()
+    occlusions: tuple[tuple[float, float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class ForceFaults:
+    """What goes wrong with a force sensor: a bias, a drift, dropout windows."""
+
+    bias_N: float = 0.0
+    drift_N_per_s: float = 0.0
+    dropouts_s: tuple[tuple[float, float], ...] = field(default_factory=tuple)
+
+    @property
+    def any(self) -> bool:
+        return bool(self.bias_N or self.drift_N_per_s or self.dropouts_s)
 
 
 def in_any_window(t: float, windows: Sequence[Sequence[float]]) -> bool:

@@ -427,6 +427,22 @@ def normal_force(X_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, n_W):
     return np.dot(n_W, f_contact)
 
 
+@_jit(nb.void(_Fi, _Vi, _Vi, _Vi, _Vi, _f8, _Vi, _V))
+def contact_force(X_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, out):
+    """The whole contact force on the tool in world [N] (``out``, 3): :func:`normal_force` before the projection
+    on n; the ForceSensor's tangential force is its part perpendicular to n."""
+    R_WT = np.empty((3, 3)).T
+    for r in range(3):
+        for c in range(3):
+            R_WT[r, c] = X_WT[r, c]
+    f_W = np.dot(R_WT, f_reaction)
+    p_W = np.dot(R_WT, p_TTcm_T)
+    alpha = A_WT[:3].copy()
+    a_cm = A_WT[3:] + (_cross(alpha, p_W) + _cross(w_WT, _cross(w_WT, p_W)))
+    for i in range(3):
+        out[i] = mass * (a_cm[i] - g_W[i]) - f_W[i]
+
+
 @_jit(nb.void(_Vi, _Vi, _Vi, _Ci, _C))
 def adm_advance(xi, delta_tau, G_flat, T, out):
     """AuxiliaryDynamics.advanced_state and ξ̇′₁: ``out`` rows ξ′₁(t_k), ξ′₂(t_k), ξ̇′₁(t_k) from the stored

@@ -50,7 +50,9 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("s_d", "px", "(m,)", AT_T_K, "desired features (projection from the desired camera pose)"),
     Signal("s_r", "px", "(m,)", AT_T_K, "reference features of the vision-admittance model"),
     Signal("F_n", "N", "()", AT_T_K_MINUS_1, "normal contact force, noise-free sample of the force sensor"),
-    Signal("F_meas", "N", "()", AT_T_K_MINUS_1, "measured normal force (with sensor noise)"),
+    Signal("F_meas", "N", "()", AT_T_K_MINUS_1, "measured normal force (with sensor noise, bias, drift)"),
+    Signal("F_t", "N", "()", AT_T_K_MINUS_1, "magnitude of the contact force along the plane (friction)"),
+    Signal("force_valid", "1", "()", AT_T_K_MINUS_1, "1 when the force sensor delivered its sample, 0 in a dropout"),
     Signal("F_d", "N", "()", AT_T_K, "force command"),
     Signal("p_tool", "m", "(3,)", AT_T_K, "tool-tip position in world, forward kinematics of q"),
     Signal("p_d", "m", "(3,)", AT_T_K, "desired tool-tip position in world (eqs. 52-53)"),
@@ -61,12 +63,19 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("r", "px/s", "(m,)", AT_T_K_MINUS_1, "sliding variable r = ė_c + Λ e_c (NaN for PVFC)"),
     Signal("e_c", "px", "(m,)", AT_T_K_MINUS_1, "feature error the law drives to zero (e_c; s - s_d for PVFC)"),
     Signal("valid", "1", "(N,)", AT_T_K_MINUS_1, "1 where the feature was seen in the frame s holds, else 0"),
+    Signal(
+        "feature_age_s", "s", "()", AT_T_K,
+        "age t_k - (time the held frame was taken) of the features the controller uses at t_k",
+    ),  # fmt: skip
 )
 
 #: The keys of ``timeseries.npz`` in file order.
 TIMESERIES_KEYS: tuple[str, ...] = tuple(s.key for s in SIGNALS)
 #: Signal by key.
 SIGNAL: dict[str, Signal] = {s.key: s for s in SIGNALS}
+#: Signals logged as something else and converted after the run: the feature age is logged as the held frame's
+#: time (a state of the camera) and converted to t - frame time.
+LOGGED_AS_FRAME_TIME = ("feature_age_s",)
 #: Signals that no logger records: computed from the logged q by forward kinematics after the run.
 KINEMATIC_KEYS = ("p_tool", "X_WC")
 #: Signals a block may not have -> (the value a run stores for them then, row width as a multiple of the number

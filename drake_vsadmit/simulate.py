@@ -13,7 +13,7 @@ from drake_vsadmit.camera_video import CameraFrameRecorder
 from drake_vsadmit.config import Config
 from drake_vsadmit.diagram import STATE_LOG, BuiltDiagram, build_diagram
 from drake_vsadmit.metrics import joint_limit_margin_rad
-from drake_vsadmit.signals import MISSING_FILL
+from drake_vsadmit.signals import LOGGED_AS_FRAME_TIME, MISSING_FILL
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,9 @@ def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
         else:
             out[key] = block[:, 0].copy() if block.shape[1] == 1 else block
     out["t"] = t
+    for key in LOGGED_AS_FRAME_TIME:
+        if key in out:
+            out[key] = t - out[key]
     m = out["s"].shape[1]
     for key, (value, width) in MISSING_FILL.items():
         out.setdefault(key, np.full((len(t), round(width * m)), value))

@@ -22,7 +22,7 @@ DATA = Path(__file__).resolve().parent / "data"
 INFO = json.loads((DATA / "reference_signals.json").read_text())
 RTOL = ATOL = 1e-9
 #: Signals logged since the recording (compared with what they must be for these runs below).
-SIGNALS_ADDED_SINCE = {"valid"}
+SIGNALS_ADDED_SINCE = {"valid", "feature_age_s", "F_t", "force_valid"}
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +43,8 @@ def test_signals_and_metrics_unchanged(reference, case, controller, seed):
         actual = np.asarray(result.timeseries[key])[:: INFO["decimate"]]
         np.testing.assert_allclose(actual, expected, rtol=RTOL, atol=ATOL, equal_nan=True, err_msg=f"{name}: {key}")
     np.testing.assert_array_equal(result.timeseries["valid"], 1.0)  # the analytic camera sees every feature
+    # The features used at t_k were taken at t_{k-1} (t = 0: the initialization sample, age 0).
+    np.testing.assert_allclose(result.timeseries["feature_age_s"][1:], config.control.period_s, atol=1e-12)
     metrics = compute_metrics(result.timeseries, config)
     for key, value in INFO["metrics"][name].items():
         if metrics[key] is None:  # since issue 9, a metric whose window a 1 s run does not cover has no value

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_vsadmit.control_law import CameraLossPolicy
 from drake_vsadmit.robot import ArmModel
 from drake_vsadmit.systems.ltasmc import LTASMC
 
@@ -54,6 +55,7 @@ class ASMC(LTASMC):
         n_W: np.ndarray = (0.0, 0.0, 1.0),
         period_s: float = 1e-3,
         law: str = "integral",
+        camera_loss: CameraLossPolicy | None = None,
     ):
         if law not in ASMC_LAWS:
             raise ValueError(f"ASMC: law must be one of {ASMC_LAWS}, got {law!r}")
@@ -72,4 +74,5 @@ class ASMC(LTASMC):
             period_s=period_s,
             adaptive_law=law,
             a=a,
+            camera_loss=camera_loss,
         )

@@ -45,6 +45,7 @@ class FeatureDetector(LeafSystem):
         - s_true
         - Z_true
         - status
+        - frame_time_s
 
     ``color_image`` (ImageRgba8U) and ``depth_image`` (ImageDepth32F) come from an RgbdSensor whose
     camera is the frame C with pose X_BC on body ``camera_body_index``; ``body_poses`` is the plant's
@@ -70,7 +71,8 @@ class FeatureDetector(LeafSystem):
     ``"kinematics"``: always the kinematic depth); ``valid`` (N, 1.0 where the marker was measured at this
     sample, else 0.0); ``s_true``, ``Z_true``; ``status`` (N, codes of
     :data:`~drake_vsadmit.geometry.markers.STATUSES`: 0 ok, 1 missing, 2 split, 3 ambiguous, 4 truncated,
-    5 partial, 6 no_depth).
+    5 partial, 6 no_depth); ``frame_time_s`` (1, s): when the held frame was taken (a controller's feature
+    age is t - frame_time_s).
 
     An image whose size differs from the intrinsics raises :class:`ImageSizeError` at the sample.
     """
@@ -130,12 +132,14 @@ class FeatureDetector(LeafSystem):
         self._s_true = self.DeclareDiscreteState(np.full(2 * n, np.nan))
         self._Z_true = self.DeclareDiscreteState(np.full(n, np.nan))
         self._status = self.DeclareDiscreteState(np.full(n, STATUS_CODES["missing"]))
+        self._frame_time = self.DeclareDiscreteState(np.zeros(1))
         self.DeclareStateOutputPort("s", self._s)
         self.DeclareStateOutputPort("Z", self._Z)
         self.DeclareStateOutputPort("valid", self._valid)
         self.DeclareStateOutputPort("s_true", self._s_true)
         self.DeclareStateOutputPort("Z_true", self._Z_true)
         self.DeclareStateOutputPort("status", self._status)
+        self.DeclareStateOutputPort("frame_time_s", self._frame_time)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
         self.DeclareInitializationDiscreteUpdateEvent(self._sample)
 
@@ -227,3 +231,4 @@ class FeatureDetector(LeafSystem):
         discrete_state.get_mutable_vector(self._s_true).SetFromVector(s_true)
         discrete_state.get_mutable_vector(self._Z_true).SetFromVector(Z_true)
         discrete_state.get_mutable_vector(self._status).SetFromVector(det.status_codes)
+        discrete_state.get_mutable_vector(self._frame_time).SetAtIndex(0, context.get_time())

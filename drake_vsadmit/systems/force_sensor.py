@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
@@ -9,6 +11,7 @@ from pydrake.multibody.math import SpatialAcceleration, SpatialForce, SpatialVel
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from drake_vsadmit import kernels
+from drake_vsadmit.faults import ForceFaults, force_offset_N, in_any_window
 from drake_vsadmit.noise import FORCE_STREAM, SeededNoise, tick_index
 
 
@@ -48,6 +51,8 @@ class ForceSensor(LeafSystem):
         output_ports:
         - F_meas
         - F_n
+        - F_t
+        - force_valid
 
     The inputs are a MultibodyPlant's ports of the same names.  The weld ``joint_index`` joins the flange
     (parent) to the tool (child body T); its reaction F_TJc on the tool is what a real wrist sensor
@@ -56,6 +61,11 @@ class ForceSensor(LeafSystem):
     f_contact = m (a_WTcm - g) - f_reaction, and F_n = n · f_contact with n the plane normal
     (paper-notes 7: e_f = F_d - F_n, the reaction of eq. 1's F_e).  Sampled every ``period_s`` and held;
     ``F_meas`` = F_n + sigma N(0, 1) from (seed, tick), ``F_n`` is the noise-free sample (for logs).
+    ``F_t`` [N] is the magnitude of the contact force's part along the plane (friction), noise-free, for logs.
+
+    Faults (``faults``, a :class:`~drake_vsadmit.faults.ForceFaults`): ``F_meas`` gains bias + drift t (an
+    uncalibrated, drifting sensor; ``F_n`` stays the truth), and inside a dropout window the sensor delivers no
+    sample: ``F_meas`` holds its last value and ``force_valid`` is 0.
     """
 
     def __init__(
@@ -70,6 +80,7 @@ class ForceSensor(LeafSystem):
         noise_std_N: float = 0.0,
         seed: int = 0,
         gravity_W: np.ndarray = (0.0, 0.0, -9.81),
+        faults: ForceFaults | None = None,
     ):
         super().__init__()
         if not period_s > 0:
@@ -95,10 +106,16 @@ class ForceSensor(LeafSystem):
         self._accelerations_port = self.DeclareAbstractInputPort(
             "body_spatial_accelerations", AbstractValue.Make([SpatialAcceleration()])
         )
+        self._faults = faults or ForceFaults()
+        self._f_buf = np.empty(3)
         self._meas = self.DeclareDiscreteState(1)
         self._true = self.DeclareDiscreteState(1)
+        self._tangential = self.DeclareDiscreteState(1)
+        self._valid = self.DeclareDiscreteState(np.ones(1))
         self.DeclareStateOutputPort("F_meas", self._meas)
         self.DeclareStateOutputPort("F_n", self._true)
+        self.DeclareStateOutputPort("F_t", self._tangential)
+        self.DeclareStateOutputPort("force_valid", self._valid)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
         self.DeclareInitializationDiscreteUpdateEvent(self._sample)
 
@@ -116,6 +133,21 @@ class ForceSensor(LeafSystem):
             self._mass, self._g_W, self._n_W,
         )  # fmt: skip
 
+    def tangential_force(self, context: Context) -> float:
+        """|f_contact - (n · f_contact) n| [N]: the contact force along the plane (friction), noise-free."""
+        F_TJc_Jc = self._reaction_port.Eval(context)[self._joint]
+        X_WT = self._poses_port.Eval(context)[self._body]
+        V_WT = self._velocities_port.Eval(context)[self._body]
+        A_WT = self._accelerations_port.Eval(context)[self._body]
+        f = self._f_buf
+        kernels.contact_force(
+            X_WT.GetAsMatrix34(), F_TJc_Jc.translational(), self._p_TTcm_T, V_WT.rotational(), A_WT.get_coeffs(),
+            self._mass, self._g_W, f,
+        )  # fmt: skip
+        n = self._n_W
+        fn = n[0] * f[0] + n[1] * f[1] + n[2] * f[2]
+        return math.sqrt(max(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - fn * fn, 0.0))
+
     def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
         F = self.normal_force(context)
         if not np.isfinite(F):
@@ -124,7 +156,19 @@ class ForceSensor(LeafSystem):
         if self._sigma > 0.0:
             F_meas = F + self._sigma * self._noise.sample(tick_index(context.get_time(), self._period))[0]
         buf = self._F_buf
-        buf[0] = F_meas
-        discrete_state.set_value(self._meas, buf)
+        faults = self._faults
+        if faults.any:
+            t = context.get_time()
+            if in_any_window(t, faults.dropouts_s):
+                discrete_state.set_value(self._valid, np.zeros(1))  # F_meas holds its last value
+            else:
+                buf[0] = F_meas + force_offset_N(t, faults.bias_N, faults.drift_N_per_s)
+                discrete_state.set_value(self._meas, buf)
+                discrete_state.set_value(self._valid, np.ones(1))
+        else:
+            buf[0] = F_meas
+            discrete_state.set_value(self._meas, buf)
         buf[0] = F
         discrete_state.set_value(self._true, buf)
+        buf[0] = self.tangential_force(context)
+        discrete_state.set_value(self._tangential, buf)

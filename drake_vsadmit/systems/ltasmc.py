@@ -6,7 +6,13 @@ import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from drake_vsadmit import kernels
-from drake_vsadmit.control_law import ControlOutput, feature_space_pinv_solve
+from drake_vsadmit.control_law import (
+    CameraLossPolicy,
+    ControlOutput,
+    feature_space_pinv_solve,
+    hold_acceleration,
+    valid_rows,
+)
 from drake_vsadmit.robot import ArmModel, FeatureDynamics
 
 ADAPTIVE_LAWS = ("leakage", "integral", "static")
@@ -112,6 +118,13 @@ class LTASMC(LeafSystem):
     them and ξ ≡ 0 (the "without ADM" controller of Case 2).  ``adaptive_law`` selects (34) ("leakage",
     this controller) or the conventional laws of the ASMC baseline (eq. 55, paper-notes 8), whose gains
     ``a`` replace μ.
+
+    With a ``camera_loss`` policy (:class:`~drake_vsadmit.control_law.CameraLossPolicy`: a camera that can
+    fail) the controller also has the inputs ``valid`` (N), ``frame_time_s`` (1) and ``p_r`` (3, the reference
+    tool position), after ``F_meas``.  Some features hidden: the law runs on the valid features' rows of J_s
+    (their gains k frozen).  The camera lost (frame older than the timeout, too few features): it holds the
+    joint positions it had then, moved along the plane normal by the admittance's reference (the force loop
+    goes on: q_target = q_hold + J_tip⁺ n nᵀ (p_r - p_r,hold)), until fresh frames return.
     """
 
     def __init__(
@@ -128,9 +141,11 @@ class LTASMC(LeafSystem):
         period_s: float = 1e-3,
         adaptive_law: str = "leakage",
         a: np.ndarray | None = None,
+        camera_loss: CameraLossPolicy | None = None,
     ):
         super().__init__()
         self._model = model
+        self._loss = camera_loss
         self._lam, self._phi, self._k0 = (np.asarray(x, dtype=float) for x in (lambda_, phi, k0))
         m = len(self._lam)
         self._mu = np.ones(m) if mu is None else np.asarray(mu, dtype=float)
@@ -175,6 +190,12 @@ class LTASMC(LeafSystem):
             self._xi2_port = self.DeclareVectorInputPort("xi2", m)
             self._xi1_dot_port = self.DeclareVectorInputPort("xi1_dot", m)
         self._F_port = self.DeclareVectorInputPort("F_meas", 1)
+        if camera_loss is not None:
+            self._valid_port = self.DeclareVectorInputPort("valid", m // 2)
+            self._frame_time_port = self.DeclareVectorInputPort("frame_time_s", 1)
+            self._p_r_port = self.DeclareVectorInputPort("p_r", 3)
+            # [holding (0/1); q_hold (n); p_r at the loss (3)]
+            self._hold = self.DeclareDiscreteState(n + 4)
         self._tau = self.DeclareDiscreteState(n)
         self._map = self.DeclareDiscreteState(m * n)
         self._r = self.DeclareDiscreteState(m)
@@ -241,9 +262,73 @@ class LTASMC(LeafSystem):
         return tau, e_c, r, self._k_next, map_T
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        if self._loss is not None and self._degraded(context, discrete_state):
+            return
         tau, e_c, r, k_next, map_T = self._compute(context)
         discrete_state.set_value(self._tau, tau)
         discrete_state.set_value(self._map, map_T.T.ravel())
         discrete_state.set_value(self._r, r)
         discrete_state.set_value(self._k, k_next)
         discrete_state.set_value(self._e_c, e_c)
+        if self._loss is not None:
+            discrete_state.get_mutable_vector(self._hold).SetAtIndex(0, 0.0)
+
+    # -- a camera that fails (camera_loss) ---------------------------------------------------------------------
+    def _degraded(self, context: Context, discrete_state: DiscreteValues) -> bool:
+        """The update when features are missing or the camera is lost; False when every feature is fresh."""
+        valid = self._valid_port.Eval(context)
+        age = context.get_time() - self._frame_time_port.Eval(context)[0]
+        lost = self._loss.lost(age, valid)
+        if not lost and np.all(valid > 0.5):
+            return False
+        x = self._state_port.Eval(context)
+        s, Z = self._s_port.Eval(context), self._Z_port.Eval(context)
+        F = float(self._F_port.Eval(context)[0])
+        fd = self._model.evaluate(x[: self._n], x[self._n :], s, Z)
+        if lost:
+            tau = self._hold_torque(context, discrete_state, x, fd, F)
+        else:
+            tau = self._masked_torque(context, discrete_state, valid, fd, F)
+        if not np.all(np.isfinite(tau)):
+            raise RuntimeError(f"LTASMC: non-finite torque {tau} at t = {context.get_time():.4f} s (degraded camera)")
+        discrete_state.set_value(self._tau, tau)
+        discrete_state.set_value(self._map, np.linalg.solve(fd.M, fd.J_s.T).T.ravel())
+        return True
+
+    def _masked_torque(self, context, discrete_state, valid, fd: FeatureDynamics, F: float) -> np.ndarray:
+        """The law on the valid features only (their rows of J_s); the hidden features' gains are frozen."""
+        s, s_r = self._s_port.Eval(context), self._s_r_port.Eval(context)
+        s_r_dot, s_r_ddot = self._s_r_dot_port.Eval(context), self._s_r_ddot_port.Eval(context)
+        if self._use_adm:
+            xi1, xi2, xi1_dot = (p.Eval(context) for p in (self._xi1_port, self._xi2_port, self._xi1_dot_port))
+        else:
+            xi1 = xi2 = xi1_dot = self._zero_m
+        k = context.get_discrete_state(self._k).value()
+        e_c, e_c_dot, r = sliding_variable(s - s_r, fd.s_dot - s_r_dot, xi1, xi1_dot, self._lam)
+        k_used = self._a * np.abs(r) if self._law == "static" else k
+        v_cmd = feature_acceleration_command(
+            s_r_ddot, xi1_dot, xi2, e_c_dot, r, k_used, self._lam, self._phi, self._h1, self._h2
+        )
+        rows = valid_rows(valid)
+        qdd = feature_space_pinv_solve(fd.J_s[rows], (v_cmd - fd.Jdot_s_v)[rows])
+        k_next = update_gain(k_used, r, self._law, self._mu, self._a, self._period)
+        k_next = np.where(rows, k_next, k)
+        discrete_state.set_value(self._k, k_next)
+        discrete_state.set_value(self._r, r)
+        discrete_state.set_value(self._e_c, e_c)
+        discrete_state.get_mutable_vector(self._hold).SetAtIndex(0, 0.0)
+        return fd.M @ qdd + fd.Cv - fd.tau_g - fd.J_tip.T @ (F * self._n_W)
+
+    def _hold_torque(self, context, discrete_state, x, fd: FeatureDynamics, F: float) -> np.ndarray:
+        """The camera-loss policy: hold q at the loss, moved along n by the admittance's reference."""
+        n = self._n
+        hold = context.get_discrete_state(self._hold).value().copy()
+        p_r = self._p_r_port.Eval(context)
+        if hold[0] < 0.5:  # the camera was just lost
+            hold[0], hold[1 : 1 + n], hold[1 + n :] = 1.0, x[:n], p_r
+            discrete_state.set_value(self._hold, hold)
+        q_hold, p_hold = hold[1 : 1 + n], hold[1 + n :]
+        dz = float(self._n_W @ (p_r - p_hold))
+        q_target = q_hold + np.linalg.pinv(fd.J_tip) @ (dz * self._n_W)
+        qdd = hold_acceleration(x[:n], x[n:], q_target, self._loss.kp_per_s2, self._loss.kd_per_s)
+        return fd.M @ qdd + fd.Cv - fd.tau_g - fd.J_tip.T @ (F * self._n_W)

@@ -6,7 +6,13 @@ import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from drake_vsadmit import kernels
-from drake_vsadmit.control_law import ControlOutput, feature_space_pinv_solve
+from drake_vsadmit.control_law import (
+    CameraLossPolicy,
+    ControlOutput,
+    feature_space_pinv_solve,
+    hold_acceleration,
+    valid_rows,
+)
 from drake_vsadmit.robot import ArmModel
 
 
@@ -63,7 +69,10 @@ class PVFC(LeafSystem):
     plane.  Discrete at ``period_s`` with zero-order hold; the force integral is its state.  Because PVFC
     tracks the surface path itself, it holds the penetration that F_d needs only through the force
     integral.  ``tau`` (n, Nm), ``e_c`` = e_s (m, px, the error this law drives to zero) for logs.  At
-    initialization τ = C q̇ - g.
+    initialization τ = C q̇ - g.  With a ``camera_loss`` policy it also has the inputs ``valid`` (N) and
+    ``frame_time_s`` (1), after ``F_meas``: hidden features drop out of the vision PD (their rows of J_s); a
+    lost camera replaces the vision PD by a joint hold at the positions of the loss while the force PI goes on
+    (:class:`~drake_vsadmit.control_law.CameraLossPolicy`).
     """
 
     def __init__(
@@ -77,8 +86,10 @@ class PVFC(LeafSystem):
         n_W: np.ndarray = (0.0, 0.0, 1.0),
         period_s: float = 1e-3,
         num_features: int = 8,
+        camera_loss: CameraLossPolicy | None = None,
     ):
         super().__init__()
+        self._loss = camera_loss
         for name, v in (("K_dv", K_dv), ("K_pv", K_pv), ("K_pf", K_pf), ("K_if", K_if)):
             if not v >= 0:
                 raise ValueError(f"PVFC: {name} must be >= 0, got {v}")
@@ -103,6 +114,10 @@ class PVFC(LeafSystem):
         self._s_d_ddot_port = self.DeclareVectorInputPort("s_d_ddot", m)
         self._F_d_port = self.DeclareVectorInputPort("F_d", 1)
         self._F_port = self.DeclareVectorInputPort("F_meas", 1)
+        if camera_loss is not None:
+            self._valid_port = self.DeclareVectorInputPort("valid", m // 2)
+            self._frame_time_port = self.DeclareVectorInputPort("frame_time_s", 1)
+            self._hold = self.DeclareDiscreteState(n + 1)  # [holding (0/1); q_hold (n)]
         self._tau = self.DeclareDiscreteState(n)
         self._e_s = self.DeclareDiscreteState(m)
         self._integral = self.DeclareDiscreteState(1)
@@ -142,6 +157,8 @@ class PVFC(LeafSystem):
         a_force = K_pf * e_f + K_if * integral
         # pvfc_torque: q̈_vision = J_s⁺ (a_vision - J̇_s q̇), q̈_force = J⁺ [a_force n; 0].
         qdd_vision = kernels.solve(self._JtJ, self._Jtb) if self._n <= 6 else feature_space_pinv_solve(fd.J_s, b)
+        if self._loss is not None:
+            qdd_vision = self._degraded_vision(context, x, fd, b, qdd_vision)
         wrench_acc = np.concatenate((a_force * self._n_W, self._zero3))
         qdd_force = kernels.lstsq(self._model.tool_jacobian(), wrench_acc)
         tau = self._tau_buf
@@ -150,8 +167,27 @@ class PVFC(LeafSystem):
             raise RuntimeError(f"PVFC: non-finite torque {tau} at t = {context.get_time():.4f} s")
         return tau, e_s, e_f
 
+    def _degraded_vision(self, context: Context, x: np.ndarray, fd, b: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """The vision part with a camera that fails (``camera_loss``): the valid features' rows of J_s, or the
+        joint hold of the camera-loss policy (the force PI goes on); ``qdd`` when every feature is fresh."""
+        valid = self._valid_port.Eval(context)
+        lost = self._loss.lost(context.get_time() - self._frame_time_port.Eval(context)[0], valid)
+        if lost:
+            n = self._n
+            hold = context.get_discrete_state(self._hold).value()
+            q_hold = hold[1:] if hold[0] > 0.5 else x[:n]
+            self._hold_next = np.concatenate(([1.0], q_hold))
+            return hold_acceleration(x[:n], x[n:], q_hold, self._loss.kp_per_s2, self._loss.kd_per_s)
+        self._hold_next = np.zeros(self._n + 1)
+        if np.all(valid > 0.5):
+            return qdd
+        rows = valid_rows(valid)
+        return feature_space_pinv_solve(fd.J_s[rows], b[rows])
+
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         tau, e_s, e_f = self._compute(context)
+        if self._loss is not None:
+            discrete_state.set_value(self._hold, self._hold_next)
         integral = context.get_discrete_state(self._integral).value()[0]
         discrete_state.set_value(self._tau, tau)
         discrete_state.set_value(self._e_s, e_s)

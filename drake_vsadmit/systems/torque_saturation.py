@@ -30,7 +30,9 @@ class TorqueSaturation(LeafSystem):
     [Nm] goes to the auxiliary dynamic model (the disturbance is unknown to it).  Eq. (1) writes
     -τ_d; the sign of a zero-mean Gaussian does not matter.  τ_d = fraction · |sat(τ)| ⊙ N(0, 1)
     (paper-notes 15), the standard-normal draw taken per joint at every ``period_s`` tick from
-    (seed, tick) and held.  Limits may be ±inf (no saturation).
+    (seed, tick) and held.  Limits may be ±inf (no saturation).  ``joint_torque_scale`` (n, a fault: a weak
+    actuator) scales what each joint gets, ``tau_applied`` = scale ⊙ (sat(τ) + τ_d); ``delta_tau`` does not
+    see it (the ADM knows the limits, not the weak joint).
     """
 
     def __init__(
@@ -41,8 +43,10 @@ class TorqueSaturation(LeafSystem):
         disturbance_fraction: float = 0.0,
         period_s: float = 1e-3,
         seed: int = 0,
+        joint_torque_scale: np.ndarray | None = None,
     ):
         super().__init__()
+        self._scale = None if joint_torque_scale is None else np.asarray(joint_torque_scale, dtype=float)
         self._lo = np.ascontiguousarray(tau_min, dtype=float)  # contiguous: what the compiled kernels take
         self._hi = np.ascontiguousarray(tau_max, dtype=float)
         n = len(self._lo)
@@ -80,7 +84,7 @@ class TorqueSaturation(LeafSystem):
     def _calc_applied(self, context: Context, output: BasicVector) -> None:
         w = context.get_discrete_state(self._w).value() if self._fraction > 0.0 else self._no_draw
         kernels.saturate(self._tau_port.Eval(context), self._lo, self._hi, self._fraction, w, self._out)
-        output.SetFromVector(self._out)
+        output.SetFromVector(self._out if self._scale is None else self._scale * self._out)
 
     def _calc_delta(self, context: Context, output: BasicVector) -> None:
         kernels.saturation_loss(self._tau_port.Eval(context), self._lo, self._hi, self._out)
