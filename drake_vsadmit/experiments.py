@@ -75,6 +75,26 @@ class RunOutcome:
     error: str | None = None
 
 
+#: The faults of a real cell that ``vsadmit paper`` runs on Case 1 (docs/results.md, "Faults"): name -> changes.
+#: The windows lie in the steady window (the circle, from 5 s), where the metrics of the report are taken.
+FAULT_SCENARIOS: dict[str, tuple[tuple[str, object], ...]] = {
+    "none": (),
+    "camera_drops": (("faults.camera_drop_probability", 0.2),),
+    "camera_outage": (("faults.camera_outages_s", [[7.0, 0.5]]),),
+    "occlusion": (("faults.occlusions", [[2, 6.0, 3.0]]),),
+    "force_bias": (("faults.force_bias_N", 0.5),),
+    "force_drift": (("faults.force_drift_N_per_s", 0.05),),
+    "force_dropout": (("faults.force_dropouts_s", [[7.0, 0.5]]),),
+    "weak_joint": (("faults.joint_torque_scale", [1.0, 1.0, 0.7, 1.0, 1.0, 1.0]),),
+}
+#: Simulated time of the fault runs [s] (the steady window [5, 10] s; shorter than the paper's 20 s runs).
+FAULT_DURATION_S = 10.0
+
+
+def fault_group(name: str) -> str:
+    return f"faults_{name}"
+
+
 def paper_runs(seeds: int = 10, duration_s: float | None = None) -> list[RunSpec]:
     """The run matrix of ``vsadmit paper``: Section 5's three cases plus the readings that change results."""
     specs: list[RunSpec] = []
@@ -97,6 +117,10 @@ def paper_runs(seeds: int = 10, duration_s: float | None = None) -> list[RunSpec
                 RunSpec("case1_noise", "case1", c, seed=seed, changes=noise,
                         duration_s=duration_s, save_timeseries=seed == 0)
             )  # fmt: skip
+    fault_duration = FAULT_DURATION_S if duration_s is None else min(FAULT_DURATION_S, duration_s)
+    for name, changes in FAULT_SCENARIOS.items():
+        for c in PAPER_CONTROLLERS:
+            specs.append(RunSpec(fault_group(name), "case1", c, changes=changes, duration_s=fault_duration))
     return specs
 
 

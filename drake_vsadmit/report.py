@@ -29,7 +29,14 @@ from drake_vsadmit.claims import (
     paper_values,
 )
 from drake_vsadmit.config import Config
-from drake_vsadmit.experiments import RunOutcome, group_metrics
+from drake_vsadmit.experiments import (
+    FAULT_DURATION_S,
+    FAULT_SCENARIOS,
+    PAPER_CONTROLLERS,
+    RunOutcome,
+    fault_group,
+    group_metrics,
+)
 from drake_vsadmit.fileio import write_atomic, write_text_atomic
 from drake_vsadmit.markdown import format_number, md_cell
 from drake_vsadmit.metrics import METRICS, STEADY_WINDOW_S
@@ -351,6 +358,8 @@ def write_results(
         _axis_table(g),
         "\n## Case 3: saturation ±12 Nm, inertia error, image/force noise, torque disturbance\n",
         comparison_table(g, "case3", ("ltasmc", "asmc", "pvfc")),
+        "\n## Faults: what a real cell does to the loop\n",
+        _faults_section(g),
         "\n## Why our numbers differ from the paper's, where we know\n",
         _explanations(g, configs["case1"], {o.spec.group: o.stability for o in outcomes if o.stability})
         if "case1" in configs
@@ -399,4 +408,38 @@ def _axis_table(g: dict) -> str:
         keys = (f"convergence_time_{a}_s" for a in "xyz")
         cells = [metric_summary(g, "case2", c, key).text(METRICS[key].fmt) for key in keys]
         lines.append(f"| {CONTROLLER_NAMES[c]} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+#: The metrics of the faults table (steady window of the 10 s fault runs).
+FAULT_METRICS = ("rms_force_error_N", "max_force_error_N", "max_tangential_error_m", "max_abs_torque_Nm")
+
+
+def _faults_section(g: dict) -> str:
+    """One row per fault of experiments.FAULT_SCENARIOS, LTASMC against the baselines: Case 1, 10 s runs, the
+    steady window [5, 10] s; each cell the metric with the fault, and its ratio to the same run without it."""
+    base = {c: {k: metric_summary(g, fault_group("none"), c, k) for k in FAULT_METRICS} for c in PAPER_CONTROLLERS}
+    if not any(s.n for per in base.values() for s in per.values()):
+        return "No fault runs.\n"
+    lines = [
+        f"Case 1, {FAULT_DURATION_S:g} s runs, steady window from {STEADY_WINDOW_S[0]:g} s; each cell: the metric "
+        "with the fault (× its value without). The faults (`faults:`, docs/modelling.md \"Faults\"): "
+        + "; ".join(f"**{name}** " + ", ".join(f"`{k} = {v}`" for k, v in changes)
+                    for name, changes in FAULT_SCENARIOS.items() if changes)
+        + ".\n",
+        "| fault | metric | " + " | ".join(CONTROLLER_NAMES[c] for c in PAPER_CONTROLLERS) + " |",
+        "|---|---|" + "---|" * len(PAPER_CONTROLLERS),
+    ]
+    for name in FAULT_SCENARIOS:
+        for key in FAULT_METRICS:
+            cells = []
+            for c in PAPER_CONTROLLERS:
+                s = metric_summary(g, fault_group(name), c, key)
+                b = base[c][key]
+                cell = format_number(s.mean if s.n else None, METRICS[key].fmt)
+                if name != "none" and s.n and b.n and b.mean:
+                    cell += f" (×{s.mean / b.mean:.2g})"
+                cells.append(cell)
+            row = " | ".join(md_cell(x) for x in cells)
+            lines.append(f"| {name} | {md_cell(METRICS[key].heading)} | {row} |")
     return "\n".join(lines) + "\n"

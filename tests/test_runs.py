@@ -21,19 +21,20 @@ FAIL_AT_S = 0.05
 
 
 def _failing_control(error: BaseException):
-    original = LTASMC.control
+    """LTASMC's per-tick computation, raising ``error`` from FAIL_AT_S on."""
+    original = LTASMC._compute
 
-    def control(self, context):
+    def compute(self, context):
         if context.get_time() >= FAIL_AT_S:
             raise error
         return original(self, context)
 
-    return control
+    return compute
 
 
 @pytest.mark.parametrize("error", [RuntimeError("LTASMC: non-finite torque (injected)"), np.linalg.LinAlgError("x")])
 def test_a_failing_run_keeps_its_time_series_and_says_why(tmp_path, monkeypatch, error):
-    monkeypatch.setattr(LTASMC, "control", _failing_control(error))
+    monkeypatch.setattr(LTASMC, "_compute", _failing_control(error))
     out = tmp_path / "run"
     record = run_case(replace(Config(), **{"simulation.duration_s": 0.5}), out, plot=False)
     assert not record.ok
@@ -50,7 +51,7 @@ def test_a_failing_run_keeps_its_time_series_and_says_why(tmp_path, monkeypatch,
 
 
 def test_ctrl_c_keeps_the_run_and_stops(tmp_path, monkeypatch):
-    monkeypatch.setattr(LTASMC, "control", _failing_control(KeyboardInterrupt()))
+    monkeypatch.setattr(LTASMC, "_compute", _failing_control(KeyboardInterrupt()))
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         run_case(replace(Config(), **{"simulation.duration_s": 0.5}), out, plot=False)
