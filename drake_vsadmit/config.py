@@ -236,8 +236,9 @@ class ControlConfig:
     period_s: float = 1e-3
     #: Relative inertia error of the controllers' model: M_hat = M + delta * diag(M) (eq. 54; 0.05 in Case 3).
     inertia_uncertainty: float = 0.0
-    #: The camera counts as lost when the frame the controller holds is older than this [s], or fewer than
-    #: min_features features are valid; the controller then follows the camera-loss policy
+    #: The camera counts as lost when the frame the controller holds is older than it can be when all is well
+    #: (camera.latency_s + camera.sample_period_s + period_s) by more than this [s], or fewer than min_features
+    #: features are valid; the controller then follows the camera-loss policy
     #: (docs/modelling.md, "Faults"), and returns to the feature law when fresh frames come back.
     camera_timeout_s: float = 0.1
     min_features: int = 3

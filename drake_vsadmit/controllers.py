@@ -42,8 +42,13 @@ def camera_can_fail(config: Config) -> bool:
 def _camera_loss(config: Config, kp: float, kd: float) -> CameraLossPolicy | None:
     if not camera_can_fail(config):
         return None
-    c = config.control
-    return CameraLossPolicy(timeout_s=c.camera_timeout_s, min_features=c.min_features, kp_per_s2=kp, kd_per_s=kd)
+    c, cam = config.control, config.camera
+    # The camera is lost when its frame is older than it can be when all is well (the latency, one camera period
+    # and one control tick) by more than camera_timeout_s: a slow or late camera is not a lost one.
+    expected_age = cam.latency_s + cam.sample_period_s + c.period_s
+    return CameraLossPolicy(
+        timeout_s=expected_age + c.camera_timeout_s, min_features=c.min_features, kp_per_s2=kp, kd_per_s=kd
+    )
 
 
 def _sliding_loss(config: Config, lambda_: list[float], phi: list[float]) -> CameraLossPolicy | None:

@@ -2,7 +2,7 @@
 # analytic camera keeps Case 3's 0.025 px), LTASMC and PVFC, one seed.
 case: 3
 controllers: [ltasmc, pvfc]
-duration_s: 8.0
+duration_s: 6.0
 seeds: 1
 grid:
   camera.mode: [analytic, rendered]

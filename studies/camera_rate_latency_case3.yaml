@@ -1,8 +1,8 @@
-# Study 1 (Case 3: saturation, inertia error, noise, disturbance): camera rate x latency, 5 seeds.
+# Study 1 (Case 3: saturation, inertia error, noise, disturbance): camera rate x latency, 3 seeds.
 case: 3
 controllers: [ltasmc, asmc, pvfc]
 duration_s: 10.0
-seeds: 5
+seeds: 3
 grid:
   camera.sample_period_s: [0.001, 0.004, 0.0166667, 0.0333333]
   camera.latency_s: [0.0, 0.010, 0.033, 0.066]

@@ -114,12 +114,16 @@ class CameraFeatureSensor(LeafSystem):
         if self._latency == 0.0:  # a frame is the held output from its sample on (the paper's camera)
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
             self.DeclareInitializationDiscreteUpdateEvent(self._sample_first)
-        else:  # frames wait in a queue (abstract state) until they arrive
-            self._queue = self.DeclareAbstractState(AbstractValue.Make([]))
+        else:  # frames wait in a ring buffer (discrete state) until they arrive
             self._delivery_period = float(delivery_period_s)
-            self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._enqueue)
-            self.DeclarePeriodicUnrestrictedUpdateEvent(self._delivery_period, 0.0, self._deliver)
-            self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize_delayed)
+            # Rows [t, s (2N), s_true (2N), Z (N)]; as many as can be in flight, and two to spare.
+            self._width = 1 + 5 * n
+            self._capacity = int(np.ceil((self._latency + self._delivery_period) / self._period)) + 2
+            self._ring = self.DeclareDiscreteState(self._capacity * self._width)
+            self._ring_index = self.DeclareDiscreteState(2)  # [head, count]
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._enqueue)
+            self.DeclarePeriodicDiscreteUpdateEvent(self._delivery_period, 0.0, self._deliver)
+            self.DeclareInitializationDiscreteUpdateEvent(self._initialize_delayed)
 
     def camera_pose(self, context: Context) -> RigidTransform:
         """X_WC from the body poses input."""
@@ -194,37 +198,49 @@ class CameraFeatureSensor(LeafSystem):
         f = self._faults
         return bool(f.drop_probability > 0 or f.outages_s or f.occlusions)
 
-    def _set_delivered(self, state, t_frame: float, s, s_true, Z, valid) -> None:
-        d = state.get_mutable_discrete_state()
+    def _set_delivered(self, d: DiscreteValues, t_frame: float, s, s_true, Z, valid) -> None:
         d.set_value(self._s, s)
         d.set_value(self._s_true, s_true)
         d.set_value(self._Z, Z)
         d.set_value(self._valid, valid)
-        d.set_value(self._frame_time, np.array([t_frame]))
+        self._t_buf[0] = t_frame
+        d.set_value(self._frame_time, self._t_buf)
 
-    def _initialize_delayed(self, context: Context, state) -> None:
+    def _initialize_delayed(self, context: Context, d: DiscreteValues) -> None:
         s, s_true, Z = self._frame(context)
-        self._set_delivered(state, -self._latency, s, s_true, Z, self._all_valid)
-        state.get_mutable_abstract_state(int(self._queue)).set_value([])
+        self._set_delivered(d, -self._latency, s, s_true, Z, self._all_valid)
+        d.set_value(self._ring_index, np.zeros(2))
 
-    def _enqueue(self, context: Context, state) -> None:
+    # The two periodic events of one instant write into the same output ``d`` one after the other (Drake
+    # dispatches a system's simultaneous discrete updates on one DiscreteValues); the ring is read from ``d``.
+    def _enqueue(self, context: Context, d: DiscreteValues) -> None:
         t = context.get_time()
         if self._lost(t, initializing=False):
             return
-        queue = list(state.get_abstract_state(int(self._queue)).get_value())
-        queue.append((t, *(np.array(x, copy=True) for x in self._frame(context))))
-        state.get_mutable_abstract_state(int(self._queue)).set_value(queue)
+        s, s_true, Z = self._frame(context)
+        head, count = (int(x) for x in d.get_value(int(self._ring_index)))
+        ring = d.get_mutable_value(int(self._ring)).reshape(self._capacity, self._width)
+        if count == self._capacity:  # cannot happen with the capacity above; the oldest would go
+            head, count = (head + 1) % self._capacity, count - 1
+        n2 = len(s)
+        row = ring[(head + count) % self._capacity]
+        row[0], row[1 : 1 + n2], row[1 + n2 : 1 + 2 * n2], row[1 + 2 * n2 :] = t, s, s_true, Z
+        d.get_mutable_value(int(self._ring_index))[:] = (head, count + 1)
 
-    def _deliver(self, context: Context, state) -> None:
+    def _deliver(self, context: Context, d: DiscreteValues) -> None:
         t = context.get_time()
-        queue = list(state.get_abstract_state(int(self._queue)).get_value())
+        head, count = (int(x) for x in d.get_value(int(self._ring_index)))
+        ring = d.get_value(int(self._ring)).reshape(self._capacity, self._width)
+        newest = None
         # Frames that have arrived by this tick (a small tolerance for the float grid of both clocks).
-        arrived = [f for f in queue if f[0] + self._latency <= t + 1e-9]
-        if not arrived:
+        while count and ring[head, 0] + self._latency <= t + 1e-9:
+            newest = ring[head].copy()
+            head, count = (head + 1) % self._capacity, count - 1
+        if newest is None:
             return
-        t_frame, s, s_true, Z = arrived[-1]
-        d = state.get_discrete_state()
+        n2 = 2 * len(self._Z_buf)
+        t_frame, s, s_true, Z = newest[0], newest[1 : 1 + n2], newest[1 + n2 : 1 + 2 * n2], newest[1 + 2 * n2 :]
         held = tuple(d.get_value(int(i)).copy() for i in (self._s, self._s_true, self._Z))
         s, s_true, Z, valid = self._hold_hidden(t_frame, s, s_true, Z, held)
-        self._set_delivered(state, t_frame, s, s_true, Z, valid)
-        state.get_mutable_abstract_state(int(self._queue)).set_value(queue[len(arrived) :])
+        self._set_delivered(d, t_frame, s, s_true, Z, valid)
+        d.get_mutable_value(int(self._ring_index))[:] = (head, count)
