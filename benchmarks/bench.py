@@ -23,14 +23,15 @@ fresh process (so that its peak memory is its own):
   set-up included) and its peak resident memory.
 - **per-system cost** (µs per 1 kHz tick): one more run of each case with every Python callback of our systems
   (discrete updates, output ports, cache entries) timed, exclusive of the callbacks it triggers (an input's
-  upstream Python port is the upstream system's time), and every input-port / cache Eval counted.  What a
-  callback's Evals make Drake compute (e.g. the plant's forward dynamics behind the force sensor's reaction
-  forces) is the calling system's time.  "Drake and plant" is the rest of AdvanceTo: integration, event
-  dispatch, the logger, and the entry into each Python callback.  The instrumentation adds to the total; its
-  run is not the timing run.
+  upstream Python port is the upstream system's time), then one more simulated second with every input-port
+  and cache Eval counted.  What a callback's Evals make Drake compute (e.g. the plant's forward dynamics
+  behind the force sensor's reaction forces) is the calling system's time.  "Drake and plant" is the rest of
+  AdvanceTo: integration, event dispatch, the logger, and the entry into each Python callback.  The timers add
+  to the total; that run is not the timing run.
 - **unit costs** of the framework that bound what a Python LeafSystem can cost (a discrete update, an output
-  port callback, a vector Eval, the body-poses Eval, the controller model's plant queries), so the table says
-  where the remaining time goes: counts per tick times these units.
+  port callback, a vector Eval, the body-poses Eval, the controller model's plant queries, the plant's forward
+  dynamics behind the force sensor), so the table says where the remaining time goes: counts per tick times
+  these units.
 - **first run after install**: a short run in a process whose numba cache is empty (NUMBA_CACHE_DIR pointing
   at an empty folder), against the same run with the cache warm.
 
@@ -80,6 +81,7 @@ def _floor_diagram(config, duration_s: float):
     """Plant and surface + Drake's InverseDynamicsController at 1 kHz tracking the task's joint path."""
     import numpy as np
     from pydrake.math import RotationMatrix
+    from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.tree import JacobianWrtVariable
     from pydrake.systems.controllers import InverseDynamicsController
     from pydrake.systems.framework import DiagramBuilder
@@ -87,11 +89,19 @@ def _floor_diagram(config, duration_s: float):
     from pydrake.trajectories import PiecewisePolynomial
 
     from drake_vsadmit.geometry.trajectory import desired_force, desired_tool_position
-    from drake_vsadmit.robot import ArmModel, add_robot_and_surface
+    from drake_vsadmit.robot import add_arm, add_robot_and_surface
 
-    model = ArmModel.from_config(config)
-    R_WT, _ = model.task_geometry(config.robot.q0_rad)
-    plant, ctx, frame, W = model.plant, model.context, model.contact_frame, model.plant.world_frame()
+    def arm_plant() -> MultibodyPlant:  # the arm alone, as the controller's plant (no Python system, no numba)
+        plant = MultibodyPlant(0.0)
+        add_arm(plant, config.robot)
+        plant.Finalize()
+        return plant
+
+    plant = arm_plant()
+    ctx, W = plant.CreateDefaultContext(), plant.world_frame()
+    frame = plant.GetFrameByName(config.robot.tool_tip_frame)
+    plant.SetPositions(ctx, config.robot.q0_rad)
+    R_WT = frame.CalcPoseInWorld(ctx).rotation().matrix()  # the tool orientation the task holds
     n_W = np.array([0.0, 0.0, 1.0])
     # Joint path: Newton steps on the tool pose (R_WT held, the desired point pressed F_d/K_e into the plane).
     times = np.arange(0.0, duration_s + 0.05, 0.01)
@@ -117,8 +127,7 @@ def _floor_diagram(config, duration_s: float):
     robot = add_robot_and_surface(builder, config)
     source = builder.AddSystem(TrajectorySource(trajectory, output_derivative_order=1))
     controller = builder.AddSystem(
-        InverseDynamicsController(ArmModel.from_config(config).plant, np.full(n, 400.0), np.zeros(n),
-                                  np.full(n, 40.0), False)  # fmt: skip
+        InverseDynamicsController(arm_plant(), np.full(n, 400.0), np.zeros(n), np.full(n, 40.0), False)
     )
     hold = builder.AddSystem(ZeroOrderHold(config.control.period_s, n))
     state = robot.plant.get_state_output_port(robot.arm)
@@ -226,8 +235,6 @@ def child_profile(spec: dict) -> dict:
     leaf.DeclareInitializationDiscreteUpdateEvent = declare_initialization
     leaf.DeclareVectorOutputPort = declare_vector_port
     fw.ValueProducer = value_producer  # our systems import it by name: patched before they are imported
-    fw.InputPort.Eval = counting(fw.InputPort.Eval)
-    fw.CacheEntry.Eval = counting(fw.CacheEntry.Eval)
 
     from drake_vsadmit.config import case_path, load_config, replace
     from drake_vsadmit.simulate import build_diagram, make_simulator
@@ -235,18 +242,22 @@ def child_profile(spec: dict) -> dict:
     config = replace(load_config(case_path(spec["case"])), controller=spec["controller"])
     built = build_diagram(config)
     simulator = make_simulator(built, config)
-    time_of.clear(), calls.clear(), evals.clear()
+    time_of.clear(), calls.clear()
+    duration = float(spec["duration_s"])
     start = time.perf_counter()
-    simulator.AdvanceTo(float(spec["duration_s"]))
+    simulator.AdvanceTo(duration)
     total = time.perf_counter() - start
-    ticks = float(spec["duration_s"]) / config.control.period_s
-    names = {s: s.get_name() for s in time_of}
+    ticks = duration / config.control.period_s
+    us = {s: time_of[s] / ticks * 1e6 for s in time_of}
+    per_tick = {s: calls[s] / ticks for s in calls}
+    # Then one more simulated second with the Evals counted (the counting would slow the timing above).
+    fw.InputPort.Eval = counting(fw.InputPort.Eval)
+    fw.CacheEntry.Eval = counting(fw.CacheEntry.Eval)
+    simulator.AdvanceTo(duration + 1.0)
+    counted_ticks = 1.0 / config.control.period_s
     return {
         "total_us": total / ticks * 1e6,
-        "systems": {
-            names[s]: {"us": time_of[s] / ticks * 1e6, "calls": calls[s] / ticks, "evals": evals[s] / ticks}
-            for s in time_of
-        },
+        "systems": {s.get_name(): {"us": us[s], "calls": per_tick[s], "evals": evals[s] / counted_ticks} for s in us},
     }
 
 
@@ -323,6 +334,33 @@ def child_units(_spec: dict) -> dict:
     s, Z = controller.GetInputPort("s").Eval(c_context), controller.GetInputPort("Z").Eval(c_context)
     model = built.control.model
     value = AbstractValue.Make(np.zeros(3))
+    # The plant's forward dynamics and reaction forces that the force sensor's reaction_forces Eval makes Drake
+    # compute once per tick (at the tick's state with the previous torque; the floor has no such evaluation):
+    # a plant whose actuation is fixed anew each time, minus the fixing and the cached Eval.
+    from pydrake.systems.framework import DiagramBuilder as Builder
+
+    from drake_vsadmit.robot import add_robot_and_surface
+
+    plant_builder = Builder()
+    robot = add_robot_and_surface(plant_builder, config)
+    plant_diagram = plant_builder.Build()
+    plant_context = robot.plant.GetMyMutableContextFromRoot(plant_diagram.CreateDefaultContext())
+    state = built.robot.plant.get_state_output_port(built.robot.arm).Eval(
+        built.robot.plant.GetMyContextFromRoot(root)
+    )  # the tick's state, in contact with the surface
+    robot.plant.SetPositionsAndVelocities(plant_context, robot.arm, state)
+    actuation = robot.plant.get_actuation_input_port(robot.arm)
+    reactions = robot.plant.get_reaction_forces_output_port()
+    torques = [np.zeros(model.num_joints), np.full(model.num_joints, 0.1)]
+    flip = [0]
+
+    def fix() -> None:
+        flip[0] ^= 1
+        actuation.FixValue(plant_context, torques[flip[0]])
+
+    fixing = timeit(fix)
+    dynamics = timeit(lambda: (fix(), reactions.Eval(plant_context))) - fixing - timeit(lambda: reactions.Eval(
+        plant_context))  # fmt: skip
     return {
         "python discrete update": update,
         "vector input Eval (C++ source)": evals,
@@ -332,6 +370,7 @@ def child_units(_spec: dict) -> dict:
             lambda: model.evaluate_state(x, s, Z)
         ),
         "AbstractValue.get_value": timeit(value.get_value),
+        "plant forward dynamics and reaction forces behind the force sensor's reaction_forces Eval (C++)": dynamics,
     }
 
 
@@ -520,7 +559,7 @@ def main() -> None:
             "",
             "| what | µs |",
             "|---|---|",
-            *(f"| {k} | {v:.2f} |" for k, v in units.items()),
+            *(f"| {k} | {v:.2f} |" for k, v in units.items() if k != "process_s"),
         ]
     with tempfile.TemporaryDirectory() as empty_cache:
         spec = {"case": "case1", "controller": "ltasmc", "duration_s": 1.0}

@@ -216,7 +216,13 @@ def cmd_sweep_plot(args: argparse.Namespace) -> int:
 def cmd_studies(args: argparse.Namespace) -> int:
     import time  # noqa: PLC0415
 
-    from drake_vsadmit.studies import STUDIES, measure_scaling, run_studies, write_studies_doc  # noqa: PLC0415
+    from drake_vsadmit.studies import (  # noqa: PLC0415
+        STUDIES,
+        measure_scaling,
+        record_camera_video,
+        run_studies,
+        write_studies_doc,
+    )
 
     known = [s.name for s in STUDIES]
     unknown = [n for n in args.only or [] if n not in known]
@@ -225,6 +231,8 @@ def cmd_studies(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     out = Path(args.out)
     runs = [] if args.doc_only else run_studies(out, names=args.only, workers=args.workers)
+    if not args.doc_only and (not args.only or "pixels" in args.only):
+        record_camera_video(out)
     scaling = [] if args.doc_only or args.no_scaling else measure_scaling(out)
     command = "vsadmit studies " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["studies"] else "vsadmit studies"
     doc = write_studies_doc(out, Path(args.doc), runs, scaling, command.strip(), time.perf_counter() - start)

@@ -25,7 +25,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_vsadmit import kernels, resources
+from drake_vsadmit import resources
 from drake_vsadmit.config import Config, ConfigError, RobotConfig, SurfaceConfig
 from drake_vsadmit.geometry.camera import (
     PinholeIntrinsics,
@@ -293,6 +293,11 @@ class ArmModel:
         self._focal = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
         self._buffers: dict[int, FeatureDynamics] = {}  # per feature count: what evaluate_state overwrites
         self._J_C = np.empty((6, self.num_joints), order="F")  # the layout of camera_jacobian()'s vstack
+        # The compiled kernels load numba (about 125 MB, 0.7 s): imported by the model that uses them, not by
+        # every user of this module (the plant builders, the floor of benchmarks/bench.py).
+        from drake_vsadmit import kernels  # noqa: PLC0415
+
+        self._all_finite, self._feature_kinematics = kernels.all_finite, kernels.feature_kinematics
 
     @classmethod
     def from_config(cls, config: Config, inertia_uncertainty: float | None = None) -> ArmModel:
@@ -367,7 +372,7 @@ class ArmModel:
         per-tick path.  J_s, J̇_s q̇ and ṡ are written into arrays that the next call overwrites; M, C q̇, g and
         J_tip are Drake's new arrays."""
         # Drake aborts (SystemExit) on non-finite positions; raise an ordinary error that says what was wrong.
-        if not kernels.all_finite(x):
+        if not self._all_finite(x):
             n = self.num_joints
             raise RuntimeError(f"ArmModel: non-finite joint state q = {x[:n]}, v = {x[n:]}")
         plant, ctx, W, C = self.plant, self.context, self._world, self.camera_frame
@@ -383,8 +388,8 @@ class ArmModel:
         kV = JacobianWrtVariable.kV
         J_WC = plant.CalcJacobianSpatialVelocity(ctx, kV, C, self._zero3, W, C)
         A = plant.CalcBiasSpatialAcceleration(ctx, kV, C, self._zero3, W, C).get_coeffs()
-        kernels.feature_kinematics(J_WC, x[self.num_joints :], s, Z, A, *self._focal, self._J_C, fd.J_s, fd.s_dot,
-                                   fd.Jdot_s_v)  # fmt: skip
+        self._feature_kinematics(J_WC, x[self.num_joints :], s, Z, A, *self._focal, self._J_C, fd.J_s, fd.s_dot,
+                                 fd.Jdot_s_v)  # fmt: skip
         fd.J_tip = plant.CalcJacobianTranslationalVelocity(ctx, kV, self.contact_frame, self._zero3, W, W)
         fd.M = self.mass_matrix()
         fd.Cv = plant.CalcBiasTerm(ctx)

@@ -92,6 +92,11 @@ def _savefig(fig, path: Path) -> Path:
     return write_atomic(path, lambda f: f.write(data))
 
 
+def _copy(source: Path, target: Path) -> Path:
+    data = source.read_bytes()
+    return write_atomic(target, lambda f: f.write(data))
+
+
 def _figure_ref(path: Path, doc_dir: Path, caption: str) -> str:
     return f"![{caption}]({os.path.relpath(path, doc_dir)})\n"
 
@@ -332,7 +337,11 @@ def analyze_noise(data: dict[str, Rows], fig_dir: Path) -> str:
 
 
 def analyze_pixels(data: dict[str, Rows], fig_dir: Path) -> str:
-    parts = []
+    parts = [
+        "Each cell: the metric with the analytic camera and with the rendered one (RgbdSensor + marker detector) at "
+        "the same frame rate; `realtime_factor` is simulated seconds per wall-clock second (the cost of rendering). "
+        "Case 3's analytic camera has its 0.025 px noise, the rendered one the detector's own error.\n"
+    ]
     for spec_name, rows in data.items():
         case = load_config(_case_file(spec_name)).case
         periods = sorted({_num(r["camera.sample_period_s"]) for r in rows}, reverse=True)
@@ -395,6 +404,21 @@ def run_studies(out_dir: Path, names: list[str] | None = None, workers: int | No
     return done
 
 
+#: The camera video of the pixels study: Case 1 with the rendered camera at 30 Hz (``vsadmit run --camera-video``).
+VIDEO_RUN = {"camera.mode": "rendered", "camera.sample_period_s": 1.0 / 30.0, "simulation.duration_s": 4.0}
+VIDEO_DIR = "camera_video"
+
+
+def record_camera_video(out_dir: Path) -> Path:
+    """One rendered run with its camera video (the frames, detected and desired features), for the report."""
+    from drake_vsadmit.config import case_path, replace  # noqa: PLC0415
+    from drake_vsadmit.runs import CAMERA_VIDEO_FILE, run_case  # noqa: PLC0415
+
+    folder = out_dir / VIDEO_DIR
+    run_case(replace(load_config(case_path(1)), **VIDEO_RUN), folder, plot=False, overwrite=True, camera_video=True)
+    return folder / CAMERA_VIDEO_FILE
+
+
 def measure_scaling(out_dir: Path, runs: int = 12, duration_s: float = 1.0) -> list[tuple[str, float]]:
     """Runs per minute of one small sweep (Case 1, ``runs`` runs of ``duration_s``) with 1 and 2 local workers
     and through a 2-worker Dask LocalCluster, each from scratch (worker start-up included)."""
@@ -429,6 +453,7 @@ def write_studies_doc(out_dir: Path, doc: Path, runs: list[StudyRun], scaling: l
         "definitions in [modelling.md](modelling.md#metrics-metricspy-vsadmit-runs-metricsjson). Values are means "
         "[95 % CI] over seeds where a study has several.\n",
     ]
+    video = out_dir / VIDEO_DIR / "camera.gif"
     for study in STUDIES:
         data = {}
         for spec_name in study.specs:
@@ -442,10 +467,20 @@ def write_studies_doc(out_dir: Path, doc: Path, runs: list[StudyRun], scaling: l
             continue
         n = sum(len(rows) for rows in data.values())
         failed = sum(r["status"] != "ok" for rows in data.values() for r in rows)
+        times = [_num(r["wall_time_s"]) for rows in data.values() for r in rows]
+        busy = sum(x for x in times if math.isfinite(x))
         t = timing.get(study.name)
-        wall = f", {t.wall_time_s:.0f} s of wall time in this run of the command" if t else ""
-        parts.append(f"Spec: {specs}; {n} runs ({failed} failed){wall}.\n")
+        wall = f"; {t.wall_time_s:.0f} s of wall time in this run of the command" if t else ""
+        parts.append(f"Spec: {specs}; {n} runs ({failed} failed), {busy:.0f} s of simulation in all{wall}.\n")
         parts.append(study.analyze(data, fig_dir))
+        if study.name == "pixels" and video.is_file():
+            target = _copy(video, fig_dir / "camera_case1.gif")
+            parts.append(
+                "The rendered camera in Case 1 at 30 Hz, the first 4 s (`vsadmit run --case 1 --set "
+                "camera.mode=rendered --set camera.sample_period_s=0.0333 --duration 4 --camera-video`): detected "
+                "features as rings, the desired ones as squares.\n\n"
+                + _figure_ref(target, fig_dir.parent, "rendered camera, Case 1")
+            )
     if scaling:
         parts.append("## Scaling: runs per minute\n")
         parts.append("One small sweep (12 runs of 1 s, Case 1) from scratch, worker start-up included:\n")
