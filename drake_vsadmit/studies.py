@@ -30,7 +30,7 @@ import numpy as np
 
 from drake_vsadmit.config import CONTROLLERS, load_config
 from drake_vsadmit.experiments import Summary, summarize
-from drake_vsadmit.fileio import write_atomic, write_text_atomic
+from drake_vsadmit.fileio import write_atomic, write_json_atomic, write_text_atomic
 from drake_vsadmit.markdown import md_cell
 from drake_vsadmit.metrics import METRICS
 from drake_vsadmit.sweep import load_spec, load_summary, make_executor, parse_spec, run_sweep
@@ -437,12 +437,27 @@ def measure_scaling(out_dir: Path, runs: int = 12, duration_s: float = 1.0) -> l
         out.append((label, 60.0 * runs / (time.perf_counter() - start)))
         shutil.rmtree(folder, ignore_errors=True)
         spec_file.unlink()
+    write_json_atomic(out_dir / SCALING_FILE, [{"executor": k, "runs_per_minute": v} for k, v in out])
     return out
+
+
+#: Where measure_scaling keeps its figures, so that a later `vsadmit studies --no-scaling` still reports them.
+SCALING_FILE = "scaling.json"
+
+
+def load_scaling(out_dir: Path) -> list[tuple[str, float]]:
+    import json  # noqa: PLC0415
+
+    path = out_dir / SCALING_FILE
+    if not path.is_file():
+        return []
+    return [(row["executor"], float(row["runs_per_minute"])) for row in json.loads(path.read_text())]
 
 
 def write_studies_doc(out_dir: Path, doc: Path, runs: list[StudyRun], scaling: list[tuple[str, float]],
                       command: str, total_wall_s: float) -> Path:
     """docs/studies.md from the sweeps in ``out_dir`` (generated; figures beside it in studies_figures/)."""
+    scaling = scaling or load_scaling(out_dir)
     fig_dir = doc.parent / "studies_figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     timing = {r.study.name: r for r in runs}

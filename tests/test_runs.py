@@ -9,6 +9,7 @@ import sys
 import time
 
 import numpy as np
+import psutil
 import pytest
 
 from drake_vsadmit import cli
@@ -65,11 +66,13 @@ def test_sigint_to_the_command_leaves_a_readable_partial_run(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "drake_vsadmit", "run", "--duration", "20", "--no-plot", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    # Wait until the simulation is under way (the folder exists once --out is checked, before simulating).
-    while not out.is_dir() and time.monotonic() < deadline:
+    deadline = time.monotonic() + 120
+    # Wait until the simulation is under way: the folder exists once --out is checked (before simulating), and
+    # the process has used enough CPU time to be past importing and building (about 3 s; by CPU time, not wall
+    # time, so that a loaded machine does not send the signal too early).
+    process = psutil.Process(proc.pid)
+    while time.monotonic() < deadline and not (out.is_dir() and sum(process.cpu_times()[:2]) > 6.0):
         time.sleep(0.1)
-    time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

@@ -119,37 +119,38 @@ class ForceSensor(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
         self.DeclareInitializationDiscreteUpdateEvent(self._sample)
 
-    def normal_force(self, context: Context) -> float:
-        """F_n [N] at the context's time, noise-free (the payload-compensated reaction along n)."""
+    def _tool_inputs(self, context: Context) -> tuple:
+        """The four plant inputs reduced to what the kernels take: X_WT (3 x 4), the weld's reaction force,
+        p_TTcm_T, ω_WT, A_WT ([α; a]), m, g.  Each Eval converts a whole per-body list to Python (about 3 µs):
+        read once per sample, shared by F_n and F_t."""
         F_TJc_Jc = self._reaction_port.Eval(context)[self._joint]
         X_WT = self._poses_port.Eval(context)[self._body]
         V_WT = self._velocities_port.Eval(context)[self._body]
         A_WT = self._accelerations_port.Eval(context)[self._body]
         # The weld's child frame Jc coincides with the tool body frame T for URDF fixed joints; the force
-        # part of a spatial force is the same at every point, only its frame matters.  contact_normal_force,
-        # compiled.
-        return kernels.normal_force(
-            X_WT.GetAsMatrix34(), F_TJc_Jc.translational(), self._p_TTcm_T, V_WT.rotational(), A_WT.get_coeffs(),
-            self._mass, self._g_W, self._n_W,
-        )  # fmt: skip
+        # part of a spatial force is the same at every point, only its frame matters.
+        return (X_WT.GetAsMatrix34(), F_TJc_Jc.translational(), self._p_TTcm_T, V_WT.rotational(), A_WT.get_coeffs(),
+                self._mass, self._g_W)  # fmt: skip
+
+    def normal_force(self, context: Context) -> float:
+        """F_n [N] at the context's time, noise-free (the payload-compensated reaction along n):
+        contact_normal_force, compiled."""
+        return kernels.normal_force(*self._tool_inputs(context), self._n_W)
 
     def tangential_force(self, context: Context) -> float:
         """|f_contact - (n · f_contact) n| [N]: the contact force along the plane (friction), noise-free."""
-        F_TJc_Jc = self._reaction_port.Eval(context)[self._joint]
-        X_WT = self._poses_port.Eval(context)[self._body]
-        V_WT = self._velocities_port.Eval(context)[self._body]
-        A_WT = self._accelerations_port.Eval(context)[self._body]
+        return self._tangential_of(self._tool_inputs(context))
+
+    def _tangential_of(self, inputs: tuple) -> float:
         f = self._f_buf
-        kernels.contact_force(
-            X_WT.GetAsMatrix34(), F_TJc_Jc.translational(), self._p_TTcm_T, V_WT.rotational(), A_WT.get_coeffs(),
-            self._mass, self._g_W, f,
-        )  # fmt: skip
+        kernels.contact_force(*inputs, f)
         n = self._n_W
         fn = n[0] * f[0] + n[1] * f[1] + n[2] * f[2]
         return math.sqrt(max(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - fn * fn, 0.0))
 
     def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
-        F = self.normal_force(context)
+        inputs = self._tool_inputs(context)
+        F = kernels.normal_force(*inputs, self._n_W)
         if not np.isfinite(F):
             raise RuntimeError(f"ForceSensor: non-finite force {F} at t = {context.get_time():.4f} s")
         F_meas = F
@@ -170,5 +171,5 @@ class ForceSensor(LeafSystem):
             discrete_state.set_value(self._meas, buf)
         buf[0] = F
         discrete_state.set_value(self._true, buf)
-        buf[0] = self.tangential_force(context)
+        buf[0] = self._tangential_of(inputs)
         discrete_state.set_value(self._tangential, buf)
