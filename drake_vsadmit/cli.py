@@ -186,9 +186,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     executor = make_executor(workers=args.workers, dask_scheduler=args.dask_scheduler, dask_local=args.dask_local)
     out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.spec).stem
-    result = run_sweep(
-        Path(args.spec), out, executor=executor, save_timeseries=args.save_timeseries, plot=not args.no_plot
-    )
+    result = run_sweep(Path(args.spec), out, executor=executor, save_timeseries=args.save_timeseries, plot=False)
+    if not args.no_plot:
+        from drake_vsadmit.sweep_plot import write_sweep_figures  # noqa: PLC0415
+
+        result.figures = write_sweep_figures(out)
     for row in result.failed_rows:
         print(f"vsadmit sweep: run {row['run_id']} ({row['controller']}, seed {row['seed']}) failed: {row['error']}",
               file=sys.stderr)  # fmt: skip

@@ -874,10 +874,9 @@ def run_sweep(
                 _, rows = write_summary(plan, out_dir)
     skipped = len(plan.runs) - len(todo)
     result = SweepResult(plan, out_dir, skipped, ran, failed, rows)
-    if plot:
-        from drake_vsadmit.sweep_plot import write_sweep_figures  # noqa: PLC0415
-
-        result.figures = write_sweep_figures(out_dir)
+    # ``plot``: the figures are drawn by the caller (drake_vsadmit.sweep_plot imports this module, not the
+    # reverse); SweepResult.figures stays empty here.
+    del plot
     return result
 
 
