@@ -32,8 +32,8 @@ fresh process (so that its peak memory is its own):
   port callback, a vector Eval, the body-poses Eval, the controller model's plant queries, the plant's forward
   dynamics behind the force sensor), so the table says where the remaining time goes: counts per tick times
   these units.
-- **first run after install**: a short run in a process whose numba cache is empty (NUMBA_CACHE_DIR pointing
-  at an empty folder), against the same run with the cache warm.
+- **first run after install**: the time the install takes to compile the kernels (``setup.py build_ext`` into a
+  temporary folder) and a short run as a whole process (nothing is compiled at run time).
 
 The machine is whatever runs this; it is not necessarily quiet (other processes share its cores), which the
 spread (min-max) shows.  The table goes between the markers of docs/performance.md (``--out``).
@@ -476,7 +476,7 @@ def time_trees(trees: list[Path], repeat: int, duration: float) -> None:
     """Case 1 LTASMC in each source tree (a folder with drake_vsadmit/, urdf/, cases/), interleaved."""
     spec = {"case": "case1", "controller": "ltasmc", "duration_s": duration}
     results: dict[Path, list[dict]] = {t: [] for t in trees}
-    for tree in trees:  # a first run compiles the tree's kernels into its own cache, outside the timings
+    for tree in trees:  # a first run outside the timings (a tree of numba kernels compiles them into its cache)
         run_child("run", {**spec, "duration_s": 0.1}, env={**os.environ, "PYTHONPATH": str(tree)}, cwd=tree)
     for _ in range(repeat):
         for tree in trees:
@@ -492,6 +492,17 @@ def time_trees(trees: list[Path], repeat: int, duration: float) -> None:
         ratio = statistics.median(r["wall_s"] / f["wall_s"] for r, f in zip(rows, first, strict=True))
         print(f"| {tree.name} | {statistics.median(walls):.3f} ({min(walls):.3f}-{max(walls):.3f}) | "
               f"{_median(rows, 'cpu_s') / ticks * 1e3:.3f} | {ratio:.3f} |")  # fmt: skip
+
+
+def _kernel_build_s() -> float:
+    """Wall time of compiling drake_vsadmit/_kernels.c as ``pip install`` does (setup.py build_ext)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "setup.py", "-q", "build_ext", "--force", "--build-lib", tmp, "--build-temp", tmp],
+            cwd=REPO, check=True, capture_output=True,
+        )  # fmt: skip
+        return time.perf_counter() - start
 
 
 def main() -> None:
@@ -561,15 +572,12 @@ def main() -> None:
             "|---|---|",
             *(f"| {k} | {v:.2f} |" for k, v in units.items() if k != "process_s"),
         ]
-    with tempfile.TemporaryDirectory() as empty_cache:
-        spec = {"case": "case1", "controller": "ltasmc", "duration_s": 1.0}
-        warm = run_child("run", spec)
-        cold = run_child("run", spec, env={**os.environ, "NUMBA_CACHE_DIR": empty_cache})
+    first = run_child("run", {"case": "case1", "controller": "ltasmc", "duration_s": 1.0})
     block += [
         "",
-        f"First run after install: a 1 s Case 1 run took {cold['process_s']:.1f} s as a whole process with an empty "
-        f"kernel cache (compilation included) and {warm['process_s']:.1f} s with the cache warm: "
-        f"{cold['process_s'] - warm['process_s']:.1f} s more, once per install.",
+        f"First run after install: nothing is compiled at run time (the kernels are C, built by the install); "
+        f"compiling them took {_kernel_build_s():.1f} s here (`setup.py build_ext`, part of `pip install`), and a "
+        f"1 s Case 1 run took {first['process_s']:.1f} s as a whole process, imports included.",
     ]
     if args.paper_suite:
         with tempfile.TemporaryDirectory() as out:

@@ -154,9 +154,9 @@ def _execute_star(args: tuple) -> RunOutcome:
 
 
 def _warm_up() -> None:
-    """Import what every run needs, once per process: pydrake, the compiled kernels (from their disk cache),
-    the plots.  Done in the parent before the pool starts (forked workers inherit it, and a first compilation of
-    the kernels happens once, here) and again as each worker's initializer (a no-op when inherited)."""
+    """Import what every run needs, once per process: pydrake, the compiled kernels, the plots.  Done in the
+    parent before the pool starts (forked workers inherit it) and again as each worker's initializer (a no-op
+    when inherited)."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")

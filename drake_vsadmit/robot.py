@@ -293,8 +293,8 @@ class ArmModel:
         self._focal = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
         self._buffers: dict[int, FeatureDynamics] = {}  # per feature count: what evaluate_state overwrites
         self._J_C = np.empty((6, self.num_joints), order="F")  # the layout of camera_jacobian()'s vstack
-        # The compiled kernels load numba (about 125 MB, 0.7 s): imported by the model that uses them, not by
-        # every user of this module (the plant builders, the floor of benchmarks/bench.py).
+        # The compiled kernels: imported by the model that uses them, not by every user of this module (the plant
+        # builders, the floor of benchmarks/bench.py, which runs no code of ours).
         from drake_vsadmit import kernels  # noqa: PLC0415
 
         self._all_finite, self._feature_kinematics = kernels.all_finite, kernels.feature_kinematics

@@ -1,4 +1,5 @@
-"""A normal (non-editable) install works anywhere: the wheel carries urdf/ and cases/ as package data.
+"""A normal (non-editable) install works anywhere: the wheel carries urdf/ and cases/ as package data and the
+compiled kernels (drake_vsadmit._kernels, built from _kernels.c by setup.py).
 
 The wheel is built from this checkout's files (copied to a temporary folder, so that the build leaves no
 build/ or egg-info behind), installed into a fresh virtual environment and run from a folder outside the
@@ -24,7 +25,7 @@ from drake_vsadmit.robot import URDF_DIR, resolve_urdf
 
 REPO = Path(__file__).resolve().parent.parent
 #: What the wheel is built from (pyproject.toml names README.md as the readme).
-SOURCES = ("pyproject.toml", "README.md", "drake_vsadmit", "urdf", "cases")
+SOURCES = ("pyproject.toml", "setup.py", "README.md", "drake_vsadmit", "urdf", "cases")
 TIMEOUT_S = 300
 
 
@@ -57,7 +58,7 @@ def wheel(tmp_path_factory) -> Path:
     for name in SOURCES:
         path = REPO / name
         if path.is_dir():
-            shutil.copytree(path, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+            shutil.copytree(path, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so"))
         else:
             shutil.copy2(path, src / name)
     dist = tmp / "dist"
@@ -94,6 +95,8 @@ def test_wheel_holds_the_package_and_its_data(wheel):
     data |= {f"drake_vsadmit/_data/cases/{p.name}" for p in (REPO / "cases").glob("*.yaml")}
     assert len(data) >= 6
     assert data - names == set()
+    # The kernels compiled for this platform (the build compiles _kernels.c; the checkout's own .so is not copied).
+    assert [n for n in names if n.startswith("drake_vsadmit/_kernels.") and n.endswith(".so")], sorted(names)
 
 
 def test_wheel_install_runs_outside_the_checkout(fresh_venv, tmp_path):

@@ -290,3 +290,42 @@ def test_solves_are_numpys_and_refuse_singular_matrices():
     with pytest.raises(np.linalg.LinAlgError):
         kernels.solve(np.zeros((6, 6)), np.ones(6))
     assert kernels.all_finite(np.ones(3)) and not kernels.all_finite(np.array([1.0, np.inf]))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The C kernels check what they are given: a wrong layout, type or size is an error naming the argument, never a
+# read past an array or a silently transposed matrix.
+
+
+def test_kernels_refuse_wrong_arguments():
+    s, Z = np.zeros(8), np.ones(4)
+    X_F = np.asfortranarray(np.eye(3, 4))
+    with pytest.raises(TypeError, match="argument 0: a column-major"):
+        kernels.camera_measure(np.ascontiguousarray(X_F), P_WA, F, CX, CY, 640.0, 480.0, s, Z)
+    with pytest.raises(TypeError, match="argument 7: an output array must be writable"):
+        ro = np.zeros(8)
+        ro.flags.writeable = False
+        kernels.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, ro, Z)
+    with pytest.raises(ValueError, match="argument 8: 4 entries expected, got 3"):
+        kernels.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, s, np.ones(3))
+    with pytest.raises(TypeError, match="argument 1: a 1-d float64 array"):
+        kernels.saturation_loss(np.zeros(6), np.zeros(6, dtype=np.float32), np.ones(6), np.zeros(6))
+    with pytest.raises(TypeError, match="argument 0: a contiguous vector"):
+        kernels.all_finite(np.zeros(8)[::2])
+    with pytest.raises(TypeError, match="argument 3: a float is needed"):
+        kernels.saturate(np.zeros(6), -np.ones(6), np.ones(6), "0.1", np.zeros(6), np.zeros(6))
+    with pytest.raises(TypeError, match="takes 4 arguments, got 3"):
+        kernels.saturation_loss(np.zeros(6), -np.ones(6), np.ones(6))
+
+
+def test_a_run_does_not_load_numba():
+    """The kernels are C: a simulation no longer loads numba's LLVM runtime (about 150 MB per process)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from drake_vsadmit.config import Config; from drake_vsadmit.simulate import run_simulation;"
+        "run_simulation(Config(), duration_s=0.01); print('numba' in sys.modules, 'llvmlite' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.split()[-2:] == ["False", "False"]

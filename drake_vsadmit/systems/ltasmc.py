@@ -264,14 +264,14 @@ class LTASMC(LeafSystem):
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         if self._loss is not None and self._degraded(context, discrete_state):
             return
-        # Through control(): what an update stores is what control() returns (ControlOutput), also when a caller
-        # replaces it (tests inject failures there); its copies cost about 2 µs.
-        out = self.control(context)
-        discrete_state.set_value(self._tau, out.tau)
-        discrete_state.set_value(self._map, out.feature_accel_map.ravel())
-        discrete_state.set_value(self._r, out.r)
-        discrete_state.set_value(self._k, out.k_next)
-        discrete_state.set_value(self._e_c, out.e_c)
+        # What control() returns, without its copies (set_value copies): the same _compute, so a test that
+        # injects a failure there reaches both.
+        tau, e_c, r, k_next, map_T = self._compute(context)
+        discrete_state.set_value(self._tau, tau)
+        discrete_state.set_value(self._map, map_T.T.ravel())  # J_s M̂⁻¹ row-major, as control() flattens it
+        discrete_state.set_value(self._r, r)
+        discrete_state.set_value(self._k, k_next)
+        discrete_state.set_value(self._e_c, e_c)
         if self._loss is not None:
             discrete_state.get_mutable_vector(self._hold).SetAtIndex(0, 0.0)
 
