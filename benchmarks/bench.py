@@ -59,8 +59,11 @@ REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "docs" / "performance.md"
 BEGIN, END = "<!-- bench.py: begin generated -->", "<!-- bench.py: end generated -->"
 #: The runs, in the order of the table: name -> (case file, controller), None for the floor.
+SKELETON = "skeleton"
 RUNS: dict[str, tuple[str, str] | None] = {
     "floor": None,
+    # the floor + the do-nothing Python systems of benchmarks/skeleton.py: the framework's share of our tick
+    SKELETON: (SKELETON, None),
     "case1 ltasmc": ("case1", "ltasmc"),
     "case1 ltasmc-noadm": ("case1", "ltasmc-noadm"),
     "case1 asmc": ("case1", "asmc"),
@@ -77,8 +80,10 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # KiB on Linux
 
 
-def _floor_diagram(config, duration_s: float):
-    """Plant and surface + Drake's InverseDynamicsController at 1 kHz tracking the task's joint path."""
+def _floor_diagram(config, duration_s: float, skeleton: bool = False):
+    """Plant and surface + Drake's InverseDynamicsController at 1 kHz tracking the task's joint path; with
+    ``skeleton``, also the do-nothing Python systems of benchmarks/skeleton.py and their log sink (which logs the
+    plant's state in place of the floor's logger)."""
     import numpy as np
     from pydrake.math import RotationMatrix
     from pydrake.multibody.plant import MultibodyPlant
@@ -135,7 +140,12 @@ def _floor_diagram(config, duration_s: float):
     builder.Connect(source.get_output_port(), controller.get_input_port_desired_state())
     builder.Connect(controller.get_output_port_control(), hold.get_input_port())
     builder.Connect(hold.get_output_port(), robot.plant.get_actuation_input_port(robot.arm))
-    LogVectorOutput(state, builder, publish_period=config.control.period_s)
+    if skeleton:
+        from skeleton import add_skeleton  # noqa: PLC0415  (benchmarks/skeleton.py, beside this script)
+
+        add_skeleton(builder, robot, config, arm_plant())
+    else:
+        LogVectorOutput(state, builder, publish_period=config.control.period_s)
     return builder.Build(), robot
 
 
@@ -144,11 +154,11 @@ def child_run(spec: dict) -> dict:
     from drake_vsadmit.config import case_path, load_config, replace
 
     duration = float(spec["duration_s"])
-    if spec["case"] is None:
+    if spec["case"] in (None, SKELETON):
         from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
         config = load_config(case_path("case1"))
-        diagram, robot = _floor_diagram(config, duration)
+        diagram, robot = _floor_diagram(config, duration, skeleton=spec["case"] == SKELETON)
         simulator = Simulator(diagram)
         ApplySimulatorConfig(config.simulation.simulator, simulator)
         robot.plant.SetPositions(robot.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()), robot.arm,
@@ -239,9 +249,19 @@ def child_profile(spec: dict) -> dict:
     from drake_vsadmit.config import case_path, load_config, replace
     from drake_vsadmit.simulate import build_diagram, make_simulator
 
-    config = replace(load_config(case_path(spec["case"])), controller=spec["controller"])
-    built = build_diagram(config)
-    simulator = make_simulator(built, config)
+    if spec["case"] == SKELETON:  # the same instruments on the skeleton: its counts per tick are ours
+        from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+        config = load_config(case_path("case1"))
+        diagram, robot = _floor_diagram(config, float(spec["duration_s"]) + 1.0, skeleton=True)
+        simulator = Simulator(diagram)
+        ApplySimulatorConfig(config.simulation.simulator, simulator)
+        robot.plant.SetPositions(robot.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context()), robot.arm,
+                                 config.robot.q0_rad)  # fmt: skip
+        simulator.Initialize()
+    else:
+        config = replace(load_config(case_path(spec["case"])), controller=spec["controller"])
+        simulator = make_simulator(build_diagram(config), config)
     time_of.clear(), calls.clear()
     duration = float(spec["duration_s"])
     start = time.perf_counter()
