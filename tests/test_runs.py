@@ -80,7 +80,12 @@ def test_sigint_to_the_command_leaves_a_readable_partial_run(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "failed" and metrics["failure"]["kind"] == "KeyboardInterrupt"
     t = np.load(out / "timeseries.npz")["t"]
-    assert 0.0 < t[-1] < 20.0 and metrics["sim_time_s"] == pytest.approx(t[-1], abs=1e-3)
+    assert 0.0 < t[-1] < 20.0
+    # The signal lands anywhere in a tick: after the integrator reached t_k but before the log's row of t_k (its
+    # publish evaluates Python ports, where the KeyboardInterrupt surfaces) the run's time is one period past the
+    # last row; never before it, never more than one period after.
+    period = Config().control.period_s
+    assert t[-1] <= metrics["sim_time_s"] <= t[-1] + period * (1 + 1e-9)
 
 
 def test_strict_turns_a_warning_into_a_failure(tmp_path, capsys):
