@@ -16,6 +16,8 @@ fresh process (so that its peak memory is its own):
   trajectory (a C²-cubic spline through the inverse kinematics of the task's desired path pressed F_d/K_e into
   the plane, so that the tool touches the surface as in our runs), with one state logger at 1 kHz.  No Python
   system.
+- **skeleton**: the floor + seven do-nothing Python systems with the names, ports, events, Evals and plant queries
+  of our blocks (``benchmarks/skeleton.py``): what being Python LeafSystems costs, with none of our arithmetic.
 - **ours**: Case 1 with each controller (ltasmc, ltasmc-noadm, asmc, pvfc) and Case 3 with LTASMC, by
   :func:`drake_vsadmit.simulate.run_simulation`.
 - for each: the wall time of ``Simulator.AdvanceTo`` (what the ratio to the floor uses), CPU time, real-time
