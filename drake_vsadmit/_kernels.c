@@ -868,17 +868,17 @@ static void cross(const double *a, const double *b, double *out)
 }
 
 /* The contact force on the tool in world: the weld's reaction less the tool's weight and inertia. */
-static int contact_force_(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want, const char *name, double *f)
+static int contact_force_(PyObject *const *args, double *f)
 {
     Mat X;
     double *f_reaction, *p_T, *w, *A, mass, *g;
     int n1, n2, n3, nA, ng;
-    if (nargs_is(nargs, want, name) || matrix(args, 0, IN, "F", &X) || vec(args, 1, IN, &f_reaction, &n1) ||
+    if (matrix(args, 0, IN, "F", &X) || vec(args, 1, IN, &f_reaction, &n1) ||
         vec(args, 2, IN, &p_T, &n2) || vec(args, 3, IN, &w, &n3) || vec(args, 4, IN, &A, &nA) ||
         scalar(args, 5, &mass) || vec(args, 6, IN, &g, &ng))
         return -1;
     if (X.rows != 3 || X.cols != 4) {
-        PyErr_Format(PyExc_ValueError, "%s: X_WT is 3 x 4", name);
+        PyErr_SetString(PyExc_ValueError, "contact_force: X_WT is 3 x 4");
         return -1;
     }
     if (size_is(n1, 3, 1) || size_is(n2, 3, 2) || size_is(n3, 3, 3) || size_is(nA, 6, 4) || size_is(ng, 3, 6))
@@ -900,25 +900,17 @@ static int contact_force_(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t wa
     return 0;
 }
 
-static PyObject *k_normal_force(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    double f[3], *n_W;
-    int nn;
-    if (contact_force_(args, nargs, 8, "normal_force", f)) return NULL;
-    TRY(vec(args, 7, IN, &n_W, &nn));
-    TRY(size_is(nn, 3, 7));
-    return PyFloat_FromDouble(ddot_(3, n_W, f));
-}
-
 static PyObject *k_contact_force(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    double f[3], *out;
-    int nout;
-    if (contact_force_(args, nargs, 8, "contact_force", f)) return NULL;
-    TRY(vec(args, 7, OUT, &out, &nout));
-    TRY(size_is(nout, 3, 7));
-    memcpy(out, f, sizeof f);
-    Py_RETURN_NONE;
+    double *n_W, *out;
+    int nn, nout;
+    TRY(nargs_is(nargs, 9, "contact_force"));
+    TRY(vec(args, 7, IN, &n_W, &nn));
+    TRY(vec(args, 8, OUT, &out, &nout));
+    TRY(size_is(nn, 3, 7));
+    TRY(size_is(nout, 3, 8));
+    if (contact_force_(args, out)) return NULL;
+    return PyFloat_FromDouble(ddot_(3, n_W, out));
 }
 
 static PyObject *k_adm_advance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -1039,13 +1031,11 @@ static PyMethodDef methods[] = {
     K(pvfc_vision,
       "pvfc_vision(s, s_d, s_d_dot, s_d_ddot, s_dot, Jdot_s_v, K_dv, K_pv, J_s, e_s, b, JtJ, Jtb): PVFC's "
       "feature-space PD up to the solve."),
-    K(normal_force,
-      "normal_force(X_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, n_W) -> float: ForceSensor.normal_force "
-      "(systems.force_sensor.contact_normal_force) from the weld's reaction, the tool's pose (3 x 4), angular "
-      "velocity and spatial acceleration [alpha; a]."),
     K(contact_force,
-      "contact_force(X_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, out): the whole contact force on the tool in "
-      "world [N] into out (3): normal_force before the projection on n."),
+      "contact_force(X_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, n_W, out) -> float: the contact force on "
+      "the tool in world [N] into out (3) and its normal part n . f (systems.force_sensor.contact_force_W and "
+      "contact_normal_force), from the weld's reaction, the tool's pose (3 x 4), angular velocity and spatial "
+      "acceleration [alpha; a]."),
     K(adm_advance,
       "adm_advance(xi, delta_tau, G_flat, T, out): AuxiliaryDynamics.advanced_state and xi1_dot: out rows xi1(t_k), "
       "xi2(t_k), xi1_dot(t_k); T rows a1, c12, g1, a2, g2, -h1."),

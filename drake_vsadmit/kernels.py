@@ -36,7 +36,6 @@ from drake_vsadmit._kernels import (  # noqa: F401  (re-exported: the blocks cal
     desired_tool_position,
     feature_kinematics,
     interaction_matrix,
-    normal_force,
     project_with_derivatives,
     pvfc_vision,
     reference_features,

@@ -21,7 +21,7 @@ from drake_vsadmit.geometry import camera
 from drake_vsadmit.geometry.trajectory import desired_tool_position
 from drake_vsadmit.robot import ArmModel, intrinsics_of
 from drake_vsadmit.systems import LTASMC, PVFC, AuxiliaryDynamics, DesiredTrajectory, VisionAdmittanceReference
-from drake_vsadmit.systems.force_sensor import contact_normal_force
+from drake_vsadmit.systems.force_sensor import contact_force_W, contact_normal_force
 from drake_vsadmit.systems.ltasmc import computed_torque, feature_acceleration_command, sliding_variable, update_gain
 from drake_vsadmit.systems.pvfc import pvfc_torque
 from drake_vsadmit.systems.torque_saturation import saturate
@@ -242,15 +242,19 @@ def test_pvfc_equals_the_numpy_law():
         assert out.e_f == e_f
 
 
-def test_normal_force_equals_the_reference_with_drakes_shift():
+def test_contact_force_equals_the_reference_with_drakes_shift():
     rng = np.random.default_rng(11)
     for _ in range(200):
         X = RigidTransform(RollPitchYaw(*rng.normal(size=3)), rng.normal(size=3))
         f, p, w, alpha, acc = (rng.normal(size=3) * 10 ** rng.uniform(-3, 2) for _ in range(5))
         m, g, n = rng.uniform(0.01, 1.0), np.array([0.0, 0.0, -9.81]), np.array([0.0, 0.0, 1.0])
         A = SpatialAcceleration(alpha, acc)
-        want = contact_normal_force(X.rotation().matrix(), f, p, w, A, m, g, n)
-        assert kernels.normal_force(X.GetAsMatrix34(), f, p, w, A.get_coeffs(), m, g, n) == want
+        R = X.rotation().matrix()
+        out = np.empty(3)
+        assert kernels.contact_force(X.GetAsMatrix34(), f, p, w, A.get_coeffs(), m, g, n, out) == contact_normal_force(
+            R, f, p, w, A, m, g, n
+        )
+        np.testing.assert_array_equal(out, contact_force_W(R, f, p, w, A, m, g))
 
 
 def test_auxiliary_dynamics_advance_equals_the_numpy_transition():

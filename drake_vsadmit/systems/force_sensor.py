@@ -15,6 +15,26 @@ from drake_vsadmit.faults import ForceFaults, force_offset_N, in_any_window
 from drake_vsadmit.noise import FORCE_STREAM, SeededNoise, tick_index
 
 
+def contact_force_W(
+    R_WT: np.ndarray,
+    f_reaction_T: np.ndarray,
+    p_TTcm_T: np.ndarray,
+    w_WT: np.ndarray,
+    A_WT: SpatialAcceleration,
+    mass_kg: float,
+    g_W: np.ndarray,
+) -> np.ndarray:
+    """f_contact = m (a_WTcm - g) - R_WT f_reaction [N, world]: the weld's reaction on the tool (force part, in the
+    tool frame T) less the tool's own weight and inertia (centre of mass at p_TTcm_T).
+
+    The numpy reference of ForceSensor's compiled path (:func:`drake_vsadmit.kernels.contact_force`).
+    """
+    f_reaction_W = R_WT @ f_reaction_T
+    p_TTcm_W = R_WT @ p_TTcm_T
+    a_WTcm = A_WT.Shift(p_TTcm_W, w_WT).translational()
+    return mass_kg * (a_WTcm - g_W) - f_reaction_W
+
+
 def contact_normal_force(
     R_WT: np.ndarray,
     f_reaction_T: np.ndarray,
@@ -25,16 +45,8 @@ def contact_normal_force(
     g_W: np.ndarray,
     n_W: np.ndarray,
 ) -> float:
-    """n · f_contact [N] with f_contact = m (a_WTcm - g) - R_WT f_reaction: the weld's reaction on the tool
-    (force part, in the tool frame T) less the tool's own weight and inertia (centre of mass at p_TTcm_T).
-
-    The numpy reference of ForceSensor's compiled path (:func:`drake_vsadmit.kernels.normal_force`).
-    """
-    f_reaction_W = R_WT @ f_reaction_T
-    p_TTcm_W = R_WT @ p_TTcm_T
-    a_WTcm = A_WT.Shift(p_TTcm_W, w_WT).translational()
-    f_contact_W = mass_kg * (a_WTcm - g_W) - f_reaction_W
-    return float(n_W @ f_contact_W)
+    """n · f_contact [N] (:func:`contact_force_W`): what the sensor measures."""
+    return float(n_W @ contact_force_W(R_WT, f_reaction_T, p_TTcm_T, w_WT, A_WT, mass_kg, g_W))
 
 
 class ForceSensor(LeafSystem):
@@ -135,22 +147,22 @@ class ForceSensor(LeafSystem):
     def normal_force(self, context: Context) -> float:
         """F_n [N] at the context's time, noise-free (the payload-compensated reaction along n):
         contact_normal_force, compiled."""
-        return kernels.normal_force(*self._tool_inputs(context), self._n_W)
+        return self._read(context)[0]
 
     def tangential_force(self, context: Context) -> float:
         """|f_contact - (n · f_contact) n| [N]: the contact force along the plane (friction), noise-free."""
-        return self._tangential_of(self._tool_inputs(context))
+        return self._read(context)[1]
 
-    def _tangential_of(self, inputs: tuple) -> float:
+    def _read(self, context: Context) -> tuple[float, float]:
+        """F_n and F_t from one contact-force evaluation (the four plant inputs read once)."""
         f = self._f_buf
-        kernels.contact_force(*inputs, f)
+        F = kernels.contact_force(*self._tool_inputs(context), self._n_W, f)
         n = self._n_W
         fn = n[0] * f[0] + n[1] * f[1] + n[2] * f[2]
-        return math.sqrt(max(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - fn * fn, 0.0))
+        return F, math.sqrt(max(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] - fn * fn, 0.0))
 
     def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
-        inputs = self._tool_inputs(context)
-        F = kernels.normal_force(*inputs, self._n_W)
+        F, F_t = self._read(context)
         if not np.isfinite(F):
             raise RuntimeError(f"ForceSensor: non-finite force {F} at t = {context.get_time():.4f} s")
         F_meas = F
@@ -171,5 +183,5 @@ class ForceSensor(LeafSystem):
             discrete_state.set_value(self._meas, buf)
         buf[0] = F
         discrete_state.set_value(self._true, buf)
-        buf[0] = self._tangential_of(inputs)
+        buf[0] = F_t
         discrete_state.set_value(self._tangential, buf)
