@@ -553,7 +553,8 @@ def main() -> None:
     if unknown:
         parser.error(f"unknown runs {sorted(unknown)}; allowed: {', '.join(RUNS)}")
     started = datetime.now(UTC)
-    run_child("run", {"case": "case1", "controller": "ltasmc", "duration_s": 0.05})  # kernels compiled and cached
+    # A warm-up outside the timings (the OS file cache).
+    run_child("run", {"case": "case1", "controller": "ltasmc", "duration_s": 0.05})
     runs: dict[str, list[dict]] = {n: [] for n in names}
     for i in range(args.repeat):
         for name in names:

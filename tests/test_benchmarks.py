@@ -25,3 +25,23 @@ def test_the_skeleton_has_our_blocks_and_ports():
     for name, system in ours.items():
         assert name in skeleton, f"the skeleton has no {name}"
         assert _ports(skeleton[name]) == _ports(system), name
+
+
+def test_compare_runs_finds_a_changed_signal_and_metric(tmp_path):
+    import json
+
+    import numpy as np
+    from compare_runs import compare
+
+    for root in ("a", "b"):
+        run = tmp_path / root / "case1" / "ltasmc"
+        run.mkdir(parents=True)
+        wall = 1.0 if root == "a" else 2.0
+        (run / "metrics.json").write_text(json.dumps({"rms_force_error_N": 0.5, "wall_time_s": wall}))
+        np.savez(run / "timeseries.npz", t=np.arange(3.0), F_n=np.array([0.0, 1.0, float("nan")]))
+    assert compare(tmp_path / "a", tmp_path / "b") == []  # the wall time is not the run's; NaN equals NaN
+    run_b = tmp_path / "b" / "case1" / "ltasmc"
+    np.savez(run_b / "timeseries.npz", t=np.arange(3.0), F_n=np.array([0.0, np.nextafter(1.0, 2.0), float("nan")]))
+    (run_b / "metrics.json").write_text(json.dumps({"rms_force_error_N": 0.5000000001, "wall_time_s": 2.0}))
+    problems = compare(tmp_path / "a", tmp_path / "b")
+    assert any("signal F_n" in p for p in problems) and any("metric rms_force_error_N" in p for p in problems)
