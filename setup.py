@@ -1,4 +1,4 @@
-"""The compiled part of the package: drake_vsadmit._kernels (C, against numpy's headers).  Everything else is
+"""The compiled part of the package: drake_vsadmit.model._kernels (C, against numpy's headers).  Everything else is
 declared in pyproject.toml."""
 
 import numpy
@@ -7,8 +7,8 @@ from setuptools import Extension, setup
 setup(
     ext_modules=[
         Extension(
-            "drake_vsadmit._kernels",
-            ["drake_vsadmit/_kernels.c"],
+            "drake_vsadmit.model._kernels",
+            ["drake_vsadmit/model/_kernels.c"],
             include_dirs=[numpy.get_include()],
             # No fused multiply-adds or other reassociation: the kernels must round as the numpy references do.
             extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"],

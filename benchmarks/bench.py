@@ -10,7 +10,7 @@ Usage (``make bench`` runs the first line)::
 What it measures, every figure a median over ``--repeat`` runs made in turn (A B C A B C ...), each run in a
 fresh process (so that its peak memory is its own):
 
-- **floor**: the same plant and surface (:func:`drake_vsadmit.robot.add_robot_and_surface`), the same URDF and
+- **floor**: the same plant and surface (:func:`drake_vsadmit.model.robot.add_robot_and_surface`), the same URDF and
   integrator settings (the case's SimulatorConfig: RK3, error control at 1e-4), driven by Drake's C++
   ``InverseDynamicsController`` on a controller plant through a 1 kHz ``ZeroOrderHold``, tracking a smooth joint
   trajectory (a C²-cubic spline through the inverse kinematics of the task's desired path pressed F_d/K_e into
@@ -19,7 +19,7 @@ fresh process (so that its peak memory is its own):
 - **skeleton**: the floor + seven do-nothing Python systems with the names, ports, events, Evals and plant queries
   of our blocks (``benchmarks/skeleton.py``): what being Python LeafSystems costs, with none of our arithmetic.
 - **ours**: Case 1 with each controller (ltasmc, ltasmc-noadm, asmc, pvfc) and Case 3 with LTASMC, by
-  :func:`drake_vsadmit.simulate.run_simulation`.
+  :func:`drake_vsadmit.running.simulate.run_simulation`.
 - for each: the wall time of ``Simulator.AdvanceTo`` (what the ratio to the floor uses), CPU time, real-time
   factor, integrator steps and derivative evaluations, the whole process's wall time (start to exit, imports and
   set-up included) and its peak resident memory.
@@ -96,7 +96,7 @@ def _floor_diagram(config, duration_s: float, skeleton: bool = False):
     from pydrake.trajectories import PiecewisePolynomial
 
     from drake_vsadmit.geometry.trajectory import desired_force, desired_tool_position
-    from drake_vsadmit.robot import add_arm, add_robot_and_surface
+    from drake_vsadmit.model.robot import add_arm, add_robot_and_surface
 
     def arm_plant() -> MultibodyPlant:  # the arm alone, as the controller's plant (no Python system, no numba)
         plant = MultibodyPlant(0.0)
@@ -172,7 +172,7 @@ def child_run(spec: dict) -> dict:
         integrator = simulator.get_integrator()
         steps, derivs = integrator.get_num_steps_taken(), integrator.get_num_derivative_evaluations()
     else:  # what run_simulation does, with AdvanceTo alone timed (wall and CPU) as for the floor
-        from drake_vsadmit.simulate import add_kinematics, build_diagram, collect_timeseries, make_simulator
+        from drake_vsadmit.running.simulate import add_kinematics, build_diagram, collect_timeseries, make_simulator
 
         config = replace(load_config(case_path(spec["case"])), controller=spec["controller"])
         built = build_diagram(config)
@@ -249,7 +249,7 @@ def child_profile(spec: dict) -> dict:
     fw.ValueProducer = value_producer  # our systems import it by name: patched before they are imported
 
     from drake_vsadmit.config import case_path, load_config, replace
-    from drake_vsadmit.simulate import build_diagram, make_simulator
+    from drake_vsadmit.running.simulate import build_diagram, make_simulator
 
     if spec["case"] == SKELETON:  # the same instruments on the skeleton: its counts per tick are ours
         from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
@@ -292,7 +292,7 @@ def child_units(_spec: dict) -> dict:
     from pydrake.systems.primitives import ConstantVectorSource
 
     from drake_vsadmit.config import case_path, load_config
-    from drake_vsadmit.simulate import build_diagram, make_simulator
+    from drake_vsadmit.running.simulate import build_diagram, make_simulator
 
     x8 = np.arange(8.0)
 
@@ -361,7 +361,7 @@ def child_units(_spec: dict) -> dict:
     # a plant whose actuation is fixed anew each time, minus the fixing and the cached Eval.
     from pydrake.systems.framework import DiagramBuilder as Builder
 
-    from drake_vsadmit.robot import add_robot_and_surface
+    from drake_vsadmit.model.robot import add_robot_and_surface
 
     plant_builder = Builder()
     robot = add_robot_and_surface(plant_builder, config)
@@ -517,7 +517,7 @@ def time_trees(trees: list[Path], repeat: int, duration: float) -> None:
 
 
 def _kernel_build_s() -> float:
-    """Wall time of compiling drake_vsadmit/_kernels.c as ``pip install`` does (setup.py build_ext)."""
+    """Wall time of compiling drake_vsadmit/model/_kernels.c as ``pip install`` does (setup.py build_ext)."""
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         subprocess.run(

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_vsadmit.runs import METRICS_FILE, STABILITY_FILE, TIMESERIES_FILE
+from drake_vsadmit.running.run_folder import METRICS_FILE, STABILITY_FILE, TIMESERIES_FILE
 
 #: Metrics of a run that measure the machine, not the run.
 TIMING_KEYS = frozenset({"wall_time_s", "realtime_factor"})

@@ -2,7 +2,7 @@
 
 ``benchmarks/bench.py`` times it as the run "skeleton": the floor's diagram (plant and surface driven by Drake's
 C++ ``InverseDynamicsController`` at 1 kHz), plus seven do-nothing Python systems with the names, ports, events
-and cache entries of Case 1 LTASMC's blocks, wired as ``drake_vsadmit.control.AddVisionAdmittanceControl`` wires
+and cache entries of Case 1 LTASMC's blocks, wired as ``drake_vsadmit.station.control.AddVisionAdmittanceControl`` wires
 them, making per tick the same Python callbacks, the same input-port and cache Evals, the same discrete-state
 writes and the same plant queries of the controller's own model, and logged by the same multiplexed sink.
 Every value they write is a constant (the plant is driven by the C++ controller), every kernel and solve is left
@@ -234,8 +234,9 @@ class Controller(LeafSystem):
 
 def add_skeleton(builder, robot, config, controller_plant) -> None:
     """The seven skeleton systems wired as AddVisionAdmittanceControl wires ours, and the multiplexed log sink of
-    the signals of drake_vsadmit.control.SIGNAL_SOURCES (the plant's state included), as build_diagram adds it."""
-    from drake_vsadmit.control import SIGNAL_SOURCES  # noqa: PLC0415
+    the signals of drake_vsadmit.station.control.SIGNAL_SOURCES (the plant's state included), as build_diagram
+    adds it."""
+    from drake_vsadmit.station.control import SIGNAL_SOURCES  # noqa: PLC0415
 
     plant = robot.plant
     weld = plant.GetJointByName(config.robot.force_sensor_joint, robot.arm)

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from drake_vsadmit.config import CONTROLLERS, ConfigError, resolve_config
-from drake_vsadmit.experiments import CASE_CONTROLLERS
+from drake_vsadmit.running.paper_suite import CASE_CONTROLLERS
 
 
 def _changes(args: argparse.Namespace) -> dict[str, object]:
@@ -33,8 +33,8 @@ def _changes(args: argparse.Namespace) -> dict[str, object]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from drake_vsadmit.metrics import metrics_table  # noqa: PLC0415 (heavy imports only when running)
-    from drake_vsadmit.runs import prepare_out_dir, run_case  # noqa: PLC0415
+    from drake_vsadmit.analysis.metrics import metrics_table  # noqa: PLC0415 (heavy imports only when running)
+    from drake_vsadmit.running.run_folder import prepare_out_dir, run_case  # noqa: PLC0415
 
     config = resolve_config(args.case, _changes(args), args.set or [])
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{config.case}_{config.controller}"
@@ -57,7 +57,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"vsadmit run: the run failed: {record.failure_message}; what it computed is in {out}", file=sys.stderr)
         return 1
     if args.replay:
-        from drake_vsadmit.replay import write_replay  # noqa: PLC0415
+        from drake_vsadmit.reports.replay import write_replay  # noqa: PLC0415
 
         print(f"wrote {write_replay(out, out / 'replay.html')}")
     print(metrics_table({out.name: record.metrics}))
@@ -79,9 +79,9 @@ def _start_meshcat():
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from drake_vsadmit.experiments import RunSpec, group_metrics, run_all  # noqa: PLC0415
-    from drake_vsadmit.fileio import write_text_atomic  # noqa: PLC0415
-    from drake_vsadmit.report import comparison_table  # noqa: PLC0415
+    from drake_vsadmit.files.atomic import write_text_atomic  # noqa: PLC0415
+    from drake_vsadmit.reports.results import comparison_table  # noqa: PLC0415
+    from drake_vsadmit.running.paper_suite import RunSpec, group_metrics, run_all  # noqa: PLC0415
 
     case = str(args.case).removeprefix("case")
     if case not in CASE_CONTROLLERS:
@@ -109,10 +109,10 @@ def _report_path(args: argparse.Namespace) -> Path:
 def cmd_paper(args: argparse.Namespace) -> int:
     import time  # noqa: PLC0415
 
-    from drake_vsadmit.experiments import load_outcomes, paper_runs, run_all, save_outcomes  # noqa: PLC0415
-    from drake_vsadmit.fileio import write_json_atomic, write_text_atomic  # noqa: PLC0415
-    from drake_vsadmit.metrics import metrics_table  # noqa: PLC0415
-    from drake_vsadmit.report import write_results  # noqa: PLC0415
+    from drake_vsadmit.analysis.metrics import metrics_table  # noqa: PLC0415
+    from drake_vsadmit.files.atomic import write_json_atomic, write_text_atomic  # noqa: PLC0415
+    from drake_vsadmit.reports.results import write_results  # noqa: PLC0415
+    from drake_vsadmit.running.paper_suite import load_outcomes, paper_runs, run_all, save_outcomes  # noqa: PLC0415
 
     start = time.perf_counter()
     out = Path(args.out)
@@ -158,7 +158,7 @@ def _read_run_info(path: Path) -> dict:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from drake_vsadmit.replay import write_replay  # noqa: PLC0415
+    from drake_vsadmit.reports.replay import write_replay  # noqa: PLC0415
 
     html = Path(args.html) if args.html else Path(args.dir) / "replay.html"
     try:
@@ -170,7 +170,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_diagram(args: argparse.Namespace) -> int:
-    from drake_vsadmit.graphviz import GraphvizMissingError, write_diagrams  # noqa: PLC0415
+    from drake_vsadmit.reports.system_diagrams import GraphvizMissingError, write_diagrams  # noqa: PLC0415
 
     try:
         written = write_diagrams(Path(args.out), dot_only=args.dot_only)
@@ -182,13 +182,13 @@ def cmd_diagram(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from drake_vsadmit.sweep import make_executor, run_sweep  # noqa: PLC0415
+    from drake_vsadmit.running.sweep import make_executor, run_sweep  # noqa: PLC0415
 
     executor = make_executor(workers=args.workers, dask_scheduler=args.dask_scheduler, dask_local=args.dask_local)
     out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.spec).stem
     result = run_sweep(Path(args.spec), out, executor=executor, save_timeseries=args.save_timeseries, plot=False)
     if not args.no_plot:
-        from drake_vsadmit.sweep_plot import write_sweep_figures  # noqa: PLC0415
+        from drake_vsadmit.reports.sweep_figures import write_sweep_figures  # noqa: PLC0415
 
         result.figures = write_sweep_figures(out)
     for row in result.failed_rows:
@@ -204,7 +204,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep_plot(args: argparse.Namespace) -> int:
-    from drake_vsadmit.sweep_plot import write_sweep_figures  # noqa: PLC0415
+    from drake_vsadmit.reports.sweep_figures import write_sweep_figures  # noqa: PLC0415
 
     written = write_sweep_figures(Path(args.dir))
     if not written:
@@ -218,7 +218,7 @@ def cmd_sweep_plot(args: argparse.Namespace) -> int:
 def cmd_studies(args: argparse.Namespace) -> int:
     import time  # noqa: PLC0415
 
-    from drake_vsadmit.studies import (  # noqa: PLC0415
+    from drake_vsadmit.reports.studies import (  # noqa: PLC0415
         STUDIES,
         measure_scaling,
         record_camera_video,
@@ -396,7 +396,8 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[common],
         help="a parameter sweep from a YAML spec, on worker processes or a Dask cluster (resumable)",
         description="Run every combination of a spec's grid values and random draws for its controllers and seeds "
-        "(spec format: drake_vsadmit/sweep.py, README 'Parameter sweeps'). Every run is validated before the first "
+        "(spec format: drake_vsadmit/running/sweep.py, README 'Parameter sweeps'). Every run is validated before the "
+        "first "
         "starts. Writes DIR/runs/<run_id>/ (config.yaml, metrics.json), DIR/summary.csv, DIR/figures/. Running the "
         "same command again skips the finished runs and reruns failed or missing ones.",
     )

@@ -8,7 +8,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from drake_vsadmit.geometry.camera import points_in_camera, project
-from drake_vsadmit.robot import ArmModel
+from drake_vsadmit.model.robot import ArmModel
 
 
 def true_features(model: ArmModel, q: np.ndarray, p_WA: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from drake_vsadmit.config import case_path, load_config
-from drake_vsadmit.diagram import build_diagram
+from drake_vsadmit.station.diagram import build_diagram
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 import bench  # noqa: E402

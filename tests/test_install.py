@@ -1,5 +1,5 @@
 """A normal (non-editable) install works anywhere: the wheel carries urdf/ and cases/ as package data and the
-compiled kernels (drake_vsadmit._kernels, built from _kernels.c by setup.py).
+compiled kernels (drake_vsadmit.model._kernels, built from _kernels.c by setup.py).
 
 The wheel is built from this checkout's files (copied to a temporary folder, so that the build leaves no
 build/ or egg-info behind), installed into a fresh virtual environment and run from a folder outside the
@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from drake_vsadmit import resources
 from drake_vsadmit.config import CASES_DIR, ConfigError, case_path
-from drake_vsadmit.robot import URDF_DIR, resolve_urdf
+from drake_vsadmit.files import resources
+from drake_vsadmit.model.robot import URDF_DIR, resolve_urdf
 
 REPO = Path(__file__).resolve().parent.parent
 #: What the wheel is built from (pyproject.toml names README.md as the readme).
@@ -115,7 +115,7 @@ def test_wheel_install_runs_outside_the_checkout(fresh_venv, tmp_path):
         [
             _bin(fresh_venv, "python"),
             "-c",
-            "import json, drake_vsadmit, drake_vsadmit.resources as r, drake_vsadmit.robot as rb;"
+            "import json, drake_vsadmit, drake_vsadmit.files.resources as r, drake_vsadmit.model.robot as rb;"
             "print(json.dumps([drake_vsadmit.__file__, str(r.urdf_dir()), str(r.cases_dir()), str(rb.URDF_DIR),"
             " str(rb.resolve_urdf('sd7_700.urdf')), r.case_names()]))",
         ],
@@ -142,7 +142,7 @@ def test_resources_of_this_install():
     assert "sd7_700.urdf" in resources.urdf_names()
     assert resources.case_file("case1") == resources.case_file("case1.yaml") == case_path(1)
     assert resolve_urdf("sd7_700.urdf") == resources.urdf_path("sd7_700.urdf").resolve()
-    if (REPO / "drake_vsadmit").resolve() == Path(resources.__file__).resolve().parent:
+    if (REPO / "drake_vsadmit").resolve() == Path(resources.__file__).resolve().parents[1]:
         assert URDF_DIR == REPO / "urdf"
         assert CASES_DIR == REPO / "cases"
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_vsadmit.control_law import CameraLossPolicy
-from drake_vsadmit.robot import ArmModel
+from drake_vsadmit.model.feature_space import CameraLossPolicy
+from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.systems.ltasmc import LTASMC
 
 ASMC_LAWS = ("integral", "static")

@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
 
-from drake_vsadmit import kernels
+from drake_vsadmit.model import kernels
 
 
 def adm_transition(h1: np.ndarray, h2: np.ndarray, period_s: float) -> tuple[np.ndarray, ...]:

@@ -7,10 +7,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from drake_vsadmit import kernels
-from drake_vsadmit.faults import CameraFaults, FrameDrops, in_any_window, occluded_features
 from drake_vsadmit.geometry.camera import PinholeIntrinsics, visibility_violations
-from drake_vsadmit.noise import CAMERA_STREAM, SeededNoise, tick_index
+from drake_vsadmit.model import kernels
+from drake_vsadmit.model.faults import CameraFaults, FrameDrops, in_any_window, occluded_features
+from drake_vsadmit.model.noise import CAMERA_STREAM, SeededNoise, tick_index
 
 #: RigidTransform composition without pydrake's Python-side wrapper (which reshapes vector arguments): the same
 #: C++ product, about 1 µs less per call.

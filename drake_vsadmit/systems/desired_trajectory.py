@@ -6,10 +6,10 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from drake_vsadmit import kernels
 from drake_vsadmit.config import TrajectoryConfig
 from drake_vsadmit.geometry.camera import PinholeIntrinsics
 from drake_vsadmit.geometry.trajectory import desired_force
+from drake_vsadmit.model import kernels
 
 
 class DesiredTrajectory(LeafSystem):

@@ -10,9 +10,9 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialAcceleration, SpatialForce, SpatialVelocity
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from drake_vsadmit import kernels
-from drake_vsadmit.faults import ForceFaults, force_offset_N, in_any_window
-from drake_vsadmit.noise import FORCE_STREAM, SeededNoise, tick_index
+from drake_vsadmit.model import kernels
+from drake_vsadmit.model.faults import ForceFaults, force_offset_N, in_any_window
+from drake_vsadmit.model.noise import FORCE_STREAM, SeededNoise, tick_index
 
 
 def contact_force_W(
@@ -27,7 +27,7 @@ def contact_force_W(
     """f_contact = m (a_WTcm - g) - R_WT f_reaction [N, world]: the weld's reaction on the tool (force part, in the
     tool frame T) less the tool's own weight and inertia (centre of mass at p_TTcm_T).
 
-    The numpy reference of ForceSensor's compiled path (:func:`drake_vsadmit.kernels.contact_force`).
+    The numpy reference of ForceSensor's compiled path (:func:`drake_vsadmit.model.kernels.contact_force`).
     """
     f_reaction_W = R_WT @ f_reaction_T
     p_TTcm_W = R_WT @ p_TTcm_T
@@ -75,7 +75,7 @@ class ForceSensor(LeafSystem):
     ``F_meas`` = F_n + sigma N(0, 1) from (seed, tick), ``F_n`` is the noise-free sample (for logs).
     ``F_t`` [N] is the magnitude of the contact force's part along the plane (friction), noise-free, for logs.
 
-    Faults (``faults``, a :class:`~drake_vsadmit.faults.ForceFaults`): ``F_meas`` gains bias + drift t (an
+    Faults (``faults``, a :class:`~drake_vsadmit.model.faults.ForceFaults`): ``F_meas`` gains bias + drift t (an
     uncalibrated, drifting sensor; ``F_n`` stays the truth), and inside a dropout window the sensor delivers no
     sample: ``F_meas`` holds its last value and ``force_valid`` is 0.
     """

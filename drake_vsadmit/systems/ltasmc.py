@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from drake_vsadmit import kernels
-from drake_vsadmit.control_law import (
+from drake_vsadmit.model import kernels
+from drake_vsadmit.model.feature_space import (
     CameraLossPolicy,
     ControlOutput,
     feature_space_pinv_solve,
     hold_acceleration,
     valid_rows,
 )
-from drake_vsadmit.robot import ArmModel, FeatureDynamics
+from drake_vsadmit.model.robot import ArmModel, FeatureDynamics
 
 ADAPTIVE_LAWS = ("leakage", "integral", "static")
 _LAW_CODES = {"leakage": kernels.LAW_LEAKAGE, "integral": kernels.LAW_INTEGRAL, "static": kernels.LAW_STATIC}
@@ -119,7 +119,7 @@ class LTASMC(LeafSystem):
     this controller) or the conventional laws of the ASMC baseline (eq. 55, paper-notes 8), whose gains
     ``a`` replace μ.
 
-    With a ``camera_loss`` policy (:class:`~drake_vsadmit.control_law.CameraLossPolicy`: a camera that can
+    With a ``camera_loss`` policy (:class:`~drake_vsadmit.model.feature_space.CameraLossPolicy`: a camera that can
     fail) the controller also has the inputs ``valid`` (N), ``frame_time_s`` (1) and ``p_r`` (3, the reference
     tool position), after ``F_meas``.  Some features hidden: the law runs on the valid features' rows of J_s
     (their gains k frozen).  The camera lost (frame older than the timeout, too few features): it holds the
@@ -171,7 +171,7 @@ class LTASMC(LeafSystem):
         n = model.num_joints
         self._n = n
         self._zero_m = np.zeros(m)
-        # The functions above, compiled (drake_vsadmit.kernels), with their constants packed once.
+        # The functions above, compiled (drake_vsadmit.model.kernels), with their constants packed once.
         self._P = np.ascontiguousarray([self._lam, self._phi, self._h1, self._h2, self._a])
         self._G = np.ascontiguousarray(
             [np.exp(-self._mu * self._period), (-np.expm1(-self._mu * self._period)) / self._mu, self._a]

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from drake_vsadmit import kernels
-from drake_vsadmit.control_law import (
+from drake_vsadmit.model import kernels
+from drake_vsadmit.model.feature_space import (
     CameraLossPolicy,
     ControlOutput,
     feature_space_pinv_solve,
     hold_acceleration,
     valid_rows,
 )
-from drake_vsadmit.robot import ArmModel
+from drake_vsadmit.model.robot import ArmModel
 
 
 def pvfc_torque(
@@ -72,7 +72,7 @@ class PVFC(LeafSystem):
     initialization τ = C q̇ - g.  With a ``camera_loss`` policy it also has the inputs ``valid`` (N) and
     ``frame_time_s`` (1), after ``F_meas``: hidden features drop out of the vision PD (their rows of J_s); a
     lost camera replaces the vision PD by a joint hold at the positions of the loss while the force PI goes on
-    (:class:`~drake_vsadmit.control_law.CameraLossPolicy`).
+    (:class:`~drake_vsadmit.model.feature_space.CameraLossPolicy`).
     """
 
     def __init__(
@@ -142,7 +142,7 @@ class PVFC(LeafSystem):
 
     def _compute(self, context: Context) -> tuple[np.ndarray, np.ndarray, float]:
         """τ, e_s (arrays the next call overwrites) and e_f: :func:`pvfc_torque` with the PD and PI of
-        eqs. (56)-(57), compiled (drake_vsadmit.kernels) around numpy's own solves."""
+        eqs. (56)-(57), compiled (drake_vsadmit.model.kernels) around numpy's own solves."""
         x, s, Z = self._state_port.Eval(context), self._s_port.Eval(context), self._Z_port.Eval(context)
         s_d, s_d_dot = self._s_d_port.Eval(context), self._s_d_dot_port.Eval(context)
         s_d_ddot = self._s_d_ddot_port.Eval(context)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from drake_vsadmit import kernels
-from drake_vsadmit.noise import TORQUE_STREAM, SeededNoise, tick_index
+from drake_vsadmit.model import kernels
+from drake_vsadmit.model.noise import TORQUE_STREAM, SeededNoise, tick_index
 
 
 def saturate(tau: np.ndarray, tau_min: np.ndarray, tau_max: np.ndarray) -> np.ndarray:

@@ -8,12 +8,12 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
 from scipy.linalg import expm
 
-from drake_vsadmit import kernels
 from drake_vsadmit.geometry.camera import (
     PinholeIntrinsics,
     features_of_translating_camera,
     project_with_derivatives,
 )
+from drake_vsadmit.model import kernels
 
 MAPPINGS = ("exact", "first_order")
 

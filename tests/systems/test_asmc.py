@@ -5,7 +5,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.robot import ArmModel
+from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.systems import ASMC, LTASMC
 from drake_vsadmit.systems.ltasmc import computed_torque, feature_acceleration_command
 from tests.helpers import true_features as _true_features

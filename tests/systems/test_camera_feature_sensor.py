@@ -7,8 +7,8 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.diagram import build_diagram
-from drake_vsadmit.robot import add_robot_and_surface, intrinsics_of
+from drake_vsadmit.model.robot import add_robot_and_surface, intrinsics_of
+from drake_vsadmit.station.diagram import build_diagram
 from drake_vsadmit.systems import CameraFeatureSensor
 from drake_vsadmit.systems.camera_feature_sensor import FeatureVisibilityError
 

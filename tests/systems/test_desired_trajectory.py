@@ -8,7 +8,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from drake_vsadmit.config import Config
 from drake_vsadmit.geometry.camera import points_in_camera, project
 from drake_vsadmit.geometry.trajectory import desired_force, desired_tool_position
-from drake_vsadmit.robot import add_arm, intrinsics_of, nominal_task_geometry
+from drake_vsadmit.model.robot import add_arm, intrinsics_of, nominal_task_geometry
 from drake_vsadmit.systems import DesiredTrajectory
 
 CONFIG = Config()

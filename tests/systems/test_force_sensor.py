@@ -12,8 +12,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.diagram import build_diagram
-from drake_vsadmit.robot import add_robot_and_surface, nominal_task_geometry
+from drake_vsadmit.model.robot import add_robot_and_surface, nominal_task_geometry
+from drake_vsadmit.station.diagram import build_diagram
 from drake_vsadmit.systems import ForceSensor
 
 CONFIG = Config()

@@ -8,9 +8,9 @@ from hypothesis.extra.numpy import arrays
 from scipy.integrate import solve_ivp
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.diagram import build_diagram
-from drake_vsadmit.robot import ArmModel
-from drake_vsadmit.simulate import collect_timeseries, make_simulator
+from drake_vsadmit.model.robot import ArmModel
+from drake_vsadmit.running.simulate import collect_timeseries, make_simulator
+from drake_vsadmit.station.diagram import build_diagram
 from drake_vsadmit.systems import LTASMC
 from drake_vsadmit.systems.ltasmc import (
     computed_torque,

@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from drake_vsadmit.config import Config, replace
-from drake_vsadmit.diagram import build_diagram
+from drake_vsadmit.station.diagram import build_diagram
 
 
 def port_diagram(cls: type) -> dict:

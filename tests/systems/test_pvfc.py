@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drake_vsadmit.config import Config
-from drake_vsadmit.robot import ArmModel
+from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.systems import PVFC
 from drake_vsadmit.systems.pvfc import pvfc_torque
 from tests.helpers import forward_dynamics as _forward_dynamics

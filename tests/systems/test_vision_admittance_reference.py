@@ -9,7 +9,7 @@ from scipy.signal import cont2discrete
 from drake_vsadmit.config import Config
 from drake_vsadmit.geometry.camera import points_in_camera, project
 from drake_vsadmit.geometry.trajectory import desired_tool_position
-from drake_vsadmit.robot import intrinsics_of, nominal_task_geometry
+from drake_vsadmit.model.robot import intrinsics_of, nominal_task_geometry
 from drake_vsadmit.systems import DesiredTrajectory, VisionAdmittanceReference
 from drake_vsadmit.systems.vision_admittance_reference import discretize_admittance, steady_state_offset
 

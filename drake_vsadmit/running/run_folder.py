@@ -1,0 +1,223 @@
+"""The on-disk format of ONE run, and the one function that simulates a configuration and saves it.
+
+A run folder holds:
+
+- ``config.yaml``: the resolved configuration (loadable with ``vsadmit run --case FILE``);
+- ``metrics.json``: ``status`` ("ok" or "failed", with ``failure``: reason, time, block), the health
+  monitor's ``warnings``, the metrics of :func:`drake_vsadmit.analysis.metrics.compute_metrics` (names, labels and units
+  in :data:`drake_vsadmit.analysis.metrics.METRICS`; ``not_covered`` says why a metric is null) and the run statistics
+  (wall and simulated time, integrator, steps), non-finite values as ``null``;
+- ``timeseries.npz``: the logged signals, keys, units and sample instants in :mod:`drake_vsadmit.running.signals`
+  (only when asked for: a batch saves the time series of its representative runs);
+- ``stability.json``: the stability check of LTASMC runs (:mod:`drake_vsadmit.analysis.stability`), where made;
+- PNG figures (:mod:`drake_vsadmit.analysis.plots`) and ``replay.html`` (:mod:`drake_vsadmit.reports.replay`),
+  where made.
+
+Every file is written atomically (:mod:`drake_vsadmit.files.atomic`).  Writing, loading, replay, the batch runner
+and the report all go through this module.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from drake_vsadmit.config import Config, ConfigError, dump_config, load_config
+from drake_vsadmit.files.atomic import savez_atomic, write_json_atomic, write_text_atomic
+from drake_vsadmit.running.signals import TIMESERIES_KEYS
+
+CONFIG_FILE = "config.yaml"
+METRICS_FILE = "metrics.json"
+TIMESERIES_FILE = "timeseries.npz"
+STABILITY_FILE = "stability.json"
+REPLAY_FILE = "replay.html"
+#: The rendered camera's frames with detected (rings) and desired (squares) features, ``--camera-video``.
+CAMERA_VIDEO_FILE = "camera.gif"
+
+
+@dataclass
+class RunRecord:
+    """What one run produced: its configuration, metrics (with run statistics and status) and time series."""
+
+    config: Config
+    metrics: dict[str, object]
+    timeseries: dict[str, np.ndarray]
+
+    @property
+    def ok(self) -> bool:
+        return self.metrics.get("status") == STATUS_OK
+
+    @property
+    def failure_message(self) -> str:
+        """One line: why the run failed (empty for a run that completed)."""
+        if self.ok:
+            return ""
+        f = self.metrics.get("failure") or {}
+        t = f.get("time_s")
+        when = f" at t = {t:.4f} s" if isinstance(t, (int, float)) else ""
+        return f"{f.get('system', 'run')}{when}: {f.get('reason', 'failed')}"
+
+
+#: ``metrics.json["status"]``: the run reached its end (and, with ``--strict``, raised no warning) or not.
+STATUS_OK = "ok"
+STATUS_FAILED = "failed"
+#: Files whose presence makes a folder a run folder (what ``--overwrite`` may clear).
+RUN_FOLDER_MARKERS = (CONFIG_FILE, METRICS_FILE, TIMESERIES_FILE)
+
+
+def prepare_out_dir(out_dir: Path, overwrite: bool = False) -> Path:
+    """Check an output folder before anything is simulated: a folder (or a new path) that is writable and empty.
+
+    An existing non-empty folder is refused unless ``overwrite``, which clears it first, and only if it is a run
+    folder (it holds config.yaml, metrics.json or timeseries.npz): ``--overwrite`` never empties another folder.
+    """
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(f"invalid --out {str(out_dir)!r}: it is a file; allowed: a folder (new or empty)")
+    if out_dir.is_dir() and any(out_dir.iterdir()):
+        if not overwrite:
+            raise ConfigError(
+                f"invalid --out {str(out_dir)!r}: the folder is not empty; allowed: a new or empty folder, or "
+                "--overwrite to replace the run in it"
+            )
+        if not any((out_dir / name).exists() for name in RUN_FOLDER_MARKERS):
+            raise ConfigError(
+                f"invalid --out {str(out_dir)!r}: --overwrite clears only a run folder (with {CONFIG_FILE} or "
+                f"{METRICS_FILE}), and this one is not"
+            )
+        for child in out_dir.iterdir():
+            shutil.rmtree(child) if child.is_dir() and not child.is_symlink() else child.unlink()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".write-test.", delete=True)
+        probe.close()
+    except OSError as e:
+        raise ConfigError(f"invalid --out {str(out_dir)!r}: cannot write there ({e.strerror})") from None
+    return out_dir
+
+
+def write_run(
+    out_dir: Path,
+    config: Config,
+    metrics: dict[str, object],
+    timeseries: dict[str, np.ndarray] | None = None,
+    stability: dict | None = None,
+) -> Path:
+    """Write a run folder: config.yaml, metrics.json, and timeseries.npz / stability.json when given."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out_dir / CONFIG_FILE, dump_config(config))
+    if timeseries is not None:
+        savez_atomic(out_dir / TIMESERIES_FILE, {k: timeseries[k] for k in TIMESERIES_KEYS})
+    if stability is not None:
+        write_json_atomic(out_dir / STABILITY_FILE, stability)
+    # metrics.json last: a folder with metrics.json has the other files of its run.
+    write_json_atomic(out_dir / METRICS_FILE, metrics)
+    return out_dir
+
+
+def write_stability(out_dir: Path, report: dict) -> Path:
+    """stability.json of a run folder (drake_vsadmit.analysis.stability's report, made JSON-safe)."""
+    return write_json_atomic(Path(out_dir) / STABILITY_FILE, report)
+
+
+def load_config_of(run_dir: Path) -> Config:
+    """The resolved configuration saved in a run folder."""
+    return load_config(_require(Path(run_dir), CONFIG_FILE))
+
+
+def load_metrics(run_dir: Path) -> dict[str, object]:
+    """metrics.json of a run folder, ``null`` values back as NaN."""
+    path = _require(Path(run_dir), METRICS_FILE)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise ConfigError(f"invalid run folder {str(run_dir)!r}: {METRICS_FILE} is corrupt ({e})") from None
+    return {k: (math.nan if v is None else v) for k, v in data.items()}
+
+
+def load_timeseries(run_dir: Path) -> dict[str, np.ndarray]:
+    """timeseries.npz of a run folder as a dict of arrays (keys as drake_vsadmit.running.signals lists them)."""
+    path = _require(Path(run_dir), TIMESERIES_FILE)
+    try:
+        with np.load(path) as data:
+            return {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        what = f"{TIMESERIES_FILE} is truncated or corrupt ({e})"
+        raise ConfigError(f"invalid run folder {str(run_dir)!r}: {what}") from None
+
+
+def _require(run_dir: Path, name: str) -> Path:
+    path = run_dir / name
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found: is {run_dir} a run folder written by `vsadmit run`?")
+    return path
+
+
+def run_case(
+    config: Config,
+    out_dir: Path | None = None,
+    plot: bool = True,
+    tag: str = "",
+    strict: bool = False,
+    overwrite: bool = False,
+    meshcat: object | None = None,
+    camera_video: bool = False,
+) -> RunRecord:
+    """Simulate ``config`` and, into ``out_dir`` (unless None), write its run folder and figures.
+
+    The folder is checked before simulating (:func:`prepare_out_dir`).  A run that stops early (an error in a
+    block, a feature leaving the image, Ctrl-C) still writes its time series up to that moment and a
+    metrics.json with ``"status": "failed"`` and the reason, time and block; a completed run whose health
+    monitor (:mod:`drake_vsadmit.analysis.health`) warns is ``"ok"`` with its ``"warnings"``, or ``"failed"`` with
+    ``strict``.  Ctrl-C is re-raised after the folder is written.  ``meshcat``: a ``pydrake.geometry.Meshcat``
+    to show the run in live; ``camera_video``: write the rendered camera's frames to CAMERA_VIDEO_FILE.
+    """
+    from drake_vsadmit.analysis import health  # noqa: PLC0415 (pydrake only when running)
+    from drake_vsadmit.analysis.metrics import compute_metrics  # noqa: PLC0415
+    from drake_vsadmit.running.simulate import run_simulation  # noqa: PLC0415
+
+    if out_dir is not None:
+        out_dir = prepare_out_dir(Path(out_dir), overwrite=overwrite)
+    warnings = health.before_run(config, config.simulation.duration_s)
+    result = run_simulation(config, meshcat=meshcat, camera_video=camera_video)
+    ts = result.timeseries
+    metrics: dict[str, object] = {"status": STATUS_OK}
+    if len(ts["t"]):
+        metrics.update(compute_metrics(ts, config))
+        warnings += health.after_run(ts, config, result.effort_limits_Nm)
+    metrics.update(result.run_statistics())
+    metrics.update(case=config.case, controller=config.controller, seed=config.seed, rho=config.admittance.rho)
+    metrics["warnings"] = [w.to_dict() for w in warnings]
+    if result.failure is not None:
+        f = result.failure
+        metrics["status"] = STATUS_FAILED
+        metrics["failure"] = {"reason": f.reason, "time_s": f.time_s, "system": f.system, "kind": f.kind}
+    elif strict and warnings:
+        metrics["status"] = STATUS_FAILED
+        w = warnings[0]
+        metrics["failure"] = {
+            "reason": f"--strict: {w.message}",
+            "time_s": result.sim_time_s,
+            "system": "health monitor",
+            "kind": w.code,
+        }
+    record = RunRecord(config=config, metrics=metrics, timeseries=ts)
+    if out_dir is not None:
+        write_run(out_dir, config, metrics, ts)
+        if result.camera_frames is not None and result.camera_frames.num_frames:
+            result.camera_frames.write(out_dir / CAMERA_VIDEO_FILE)
+        if plot and record.ok:
+            from drake_vsadmit.analysis.plots import write_case_figures  # noqa: PLC0415
+
+            write_case_figures(ts, config, out_dir, tag=tag)
+    if result.failure is not None and result.failure.interrupted:
+        raise KeyboardInterrupt
+    return record

@@ -1,0 +1,336 @@
+"""The compiled kernels (drake_vsadmit.model.kernels) against the numpy functions they mirror, the tested references.
+
+Equality is exact: a kernel performs the reference's floating-point operations in the same order, and its
+matrix products are the same BLAS calls on operands of the same memory layout (np.dot, as numpy's ``@`` does),
+its solves numpy's own LAPACK gufuncs.  That is what keeps a simulation bitwise what it was before the kernels
+(tests/test_regression.py then holds to the last bit, not only to its 1e-9).  A difference of one rounding here
+means an operation order, an operand layout or a library that is not the reference's.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.math import SpatialAcceleration
+
+from drake_vsadmit.config import Config, TrajectoryConfig
+from drake_vsadmit.geometry import camera
+from drake_vsadmit.geometry.trajectory import desired_tool_position
+from drake_vsadmit.model import kernels
+from drake_vsadmit.model.robot import ArmModel, intrinsics_of
+from drake_vsadmit.systems import LTASMC, PVFC, AuxiliaryDynamics, DesiredTrajectory, VisionAdmittanceReference
+from drake_vsadmit.systems.force_sensor import contact_force_W, contact_normal_force
+from drake_vsadmit.systems.ltasmc import computed_torque, feature_acceleration_command, sliding_variable, update_gain
+from drake_vsadmit.systems.pvfc import pvfc_torque
+from drake_vsadmit.systems.torque_saturation import saturate
+from tests.helpers import true_features
+
+CONFIG = Config()
+INTR = intrinsics_of(CONFIG)
+F, CX, CY = INTR.focal_length_px, INTR.cx_px, INTR.cy_px
+P_WA = np.asarray(CONFIG.camera.features_W_m, dtype=float)
+Q0 = np.asarray(CONFIG.robot.q0_rad)
+MODEL = ArmModel.from_config(CONFIG)
+N_W = np.array([0.0, 0.0, 1.0])
+RNG = np.random.default_rng(8)
+
+
+def _points(rng, n=4):
+    p = rng.uniform(-0.2, 0.2, (n, 3))
+    p[:, 2] = rng.uniform(0.05, 0.6, n)
+    return p
+
+
+def _state(rng):
+    q = Q0 + rng.uniform(-0.1, 0.1, 6)
+    v = rng.uniform(-0.5, 0.5, 6)
+    s, Z = true_features(MODEL, q, P_WA)
+    return q, v, s, Z
+
+
+@pytest.mark.parametrize("shared_rate", [False, True])
+def test_project_with_derivatives(shared_rate):
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        p = _points(rng)
+        rows = 1 if shared_rate else 4
+        pd, pdd = rng.normal(size=(rows, 3)), rng.normal(size=(rows, 3))
+        out = [np.empty(8) for _ in range(3)]
+        kernels.project_with_derivatives(p, pd, pdd, F, CX, CY, *out)
+        for got, want in zip(out, camera.project_with_derivatives(p, pd, pdd, INTR), strict=True):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_interaction_matrix():
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        s, Z = rng.uniform(0, 1024, 8), rng.uniform(0.05, 1.0, 4)
+        L = np.empty((8, 6))
+        kernels.interaction_matrix(s, Z, F, CX, CY, L)
+        np.testing.assert_array_equal(L, camera.interaction_matrix(s, Z, INTR))
+
+
+def _measure_reference(X_WC: RigidTransform, p_WA: np.ndarray):
+    p = camera.points_in_camera(X_WC.rotation().matrix(), X_WC.translation(), p_WA)
+    Z = p[:, 2].copy()
+    s = np.full(2 * len(Z), np.nan)
+    front = Z > 0
+    s[np.repeat(front, 2)] = camera.project(p[front], INTR)
+    return s, Z, not camera.visibility_violations(s, Z, INTR)
+
+
+@pytest.mark.parametrize(
+    "p_WC, visible",
+    [((0.5, 0.0, 0.8), True), ((0.5, 0.0, 0.2), False), ((3.0, 0.0, 0.8), False)],
+    ids=["all in view", "points behind the camera", "points outside the image"],
+)
+def test_camera_measure(p_WC, visible):
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        X_WC = RigidTransform(RollPitchYaw(np.pi + rng.normal(scale=0.05), rng.normal(scale=0.05), 0.0), p_WC)
+        s, Z = np.empty(8), np.empty(4)
+        got_visible = kernels.camera_measure(X_WC.GetAsMatrix34(), P_WA, F, CX, CY, 1024.0, 1024.0, s, Z)
+        want_s, want_Z, want_visible = _measure_reference(X_WC, P_WA)
+        np.testing.assert_array_equal(s, want_s)
+        np.testing.assert_array_equal(Z, want_Z)
+        assert got_visible == want_visible == visible
+
+
+def test_translating_camera_features():
+    rng = np.random.default_rng(4)
+    R_WC = RollPitchYaw(np.pi, 0.1, 0.2).ToRotationMatrix().matrix() @ np.eye(3)  # row-major, as the blocks'
+    for _ in range(50):
+        p_WC, v, a = rng.normal(size=3) * 0.1 + (0.5, 0.0, 0.8), rng.normal(size=3), rng.normal(size=3)
+        out = [np.empty(8), np.empty(8), np.empty(8), np.empty(4)]
+        kernels.translating_camera_features(R_WC, p_WC, v, a, P_WA, F, CX, CY, *out)
+        want = camera.features_of_translating_camera(R_WC, p_WC, v, a, P_WA, INTR)
+        for got, w in zip(out, want, strict=True):
+            np.testing.assert_array_equal(got, w)
+
+
+def test_desired_tool_position_in_every_phase():
+    cfg = TrajectoryConfig()
+    system = DesiredTrajectory(cfg=cfg, R_WT=np.eye(3), X_TC=RigidTransform(), p_WA=P_WA, intrinsics=INTR)
+    times = [0.0, 0.5, 1.999, 2.0, 2.5, cfg.hold_end_s, 3.0005, 7.3, 19.999, 20.0, 31.4]
+    times += list(np.random.default_rng(5).uniform(0.0, 25.0, 200))
+    for t in times:
+        p, v, a = np.empty(3), np.empty(3), np.empty(3)
+        kernels.desired_tool_position(float(t), system._path, p, v, a)
+        for got, want in zip((p, v, a), desired_tool_position(float(t), cfg), strict=True):
+            np.testing.assert_array_equal(got, want)
+
+
+def test_desired_trajectory_ports_are_functions_of_time_alone():
+    """The per-time memo: ports at interleaved times and contexts give each time's own values."""
+    R_WT, X_TC = MODEL.task_geometry(Q0)
+    system = DesiredTrajectory(cfg=TrajectoryConfig(), R_WT=R_WT, X_TC=X_TC, p_WA=P_WA, intrinsics=INTR)
+    contexts = [system.CreateDefaultContext() for _ in range(2)]
+    for t in (1.0, 4.0, 1.0, 4.0, 2.5):
+        for context, tt in zip(contexts, (t, t + 1.0), strict=True):
+            context.SetTime(tt)
+            s, sd, sdd, Z = camera.features_of_translating_camera(
+                system.R_WC, desired_tool_position(tt, system._cfg)[0] + system._p_TC_W,
+                *desired_tool_position(tt, system._cfg)[1:], P_WA, INTR,
+            )  # fmt: skip
+            np.testing.assert_array_equal(system.GetOutputPort("s_d").Eval(context), s)
+            np.testing.assert_array_equal(system.GetOutputPort("s_d_ddot").Eval(context), sdd)
+            p_d = desired_tool_position(tt, system._cfg)[0]
+            np.testing.assert_array_equal(system.GetOutputPort("p_d").Eval(context), p_d)
+
+
+def test_reference_features_and_admittance_step():
+    R_WT, X_TC = MODEL.task_geometry(Q0)
+    system = VisionAdmittanceReference(
+        stiffness_N_per_m=50.0, damping_N_s_per_m=10.0, inertia_kg=0.1, k_p=0.02, k_j=0.08, R_WT=R_WT, X_TC=X_TC,
+        p_WA=P_WA, intrinsics=INTR,
+    )  # fmt: skip
+    context = system.CreateDefaultContext()
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        x = np.array([rng.normal(scale=1e-3), rng.normal(scale=1e-2), rng.normal(), rng.normal()])
+        context.SetDiscreteState(x)
+        motion = {"p_d": (0.3, 0.05, 0.4) + rng.normal(scale=0.01, size=3), "p_d_dot": rng.normal(scale=0.03, size=3),
+                  "p_d_ddot": rng.normal(scale=0.02, size=3), "F_d": [10.0],
+                  "F_meas": [rng.uniform(0, 12)]}  # fmt: skip
+        for name, value in motion.items():
+            system.GetInputPort(name).FixValue(context, np.asarray(value, dtype=float))
+        out = system._features_cache.Eval(context)
+        want = system.reference_features(context)  # the numpy path (features_of_translating_camera)
+        np.testing.assert_array_equal(out[:24], np.concatenate(want))
+        np.testing.assert_array_equal(out[24:], system.reference_motion(context)[0])
+        # The update: exact ZOH of the admittance, as the numpy expression of the block computes it.
+        e, ed, integral, _ = x
+        e_f = 10.0 - motion["F_meas"][0]
+        u = system.k_p * e_f + system.k_j * integral
+        y = system._Ad @ np.array([e, ed]) + system._Bd * u
+        nxt = np.empty(4)
+        assert kernels.admittance_step(system._Ad, system._Bd, x, 10.0, motion["F_meas"][0], system.k_p, system.k_j,
+                                       1e-3, nxt)  # fmt: skip
+        np.testing.assert_array_equal(nxt, [y[0], y[1], integral + e_f * 1e-3, (y[1] - ed) / 1e-3])
+    assert not kernels.admittance_step(system._Ad, system._Bd, x, 10.0, math.nan, 0.1, 0.1, 1e-3, nxt)
+
+
+def test_arm_model_evaluate_equals_the_numpy_reference():
+    rng = np.random.default_rng(7)
+    for delta in (0.0, 0.05):
+        model = ArmModel.from_config(CONFIG, inertia_uncertainty=delta)
+        for _ in range(10):
+            q, v, s, Z = _state(rng)
+            got, want = model.evaluate(q, v, s, Z), model.evaluate_reference(q, v, s, Z)
+            for field in ("M", "Cv", "tau_g", "J_s", "Jdot_s_v", "J_tip", "s_dot"):
+                np.testing.assert_array_equal(getattr(got, field), getattr(want, field), err_msg=field)
+
+
+def _fix(system, context, **values):
+    for name, value in values.items():
+        system.GetInputPort(name).FixValue(context, np.atleast_1d(np.asarray(value, dtype=float)))
+
+
+@pytest.mark.parametrize("law", ["leakage", "integral", "static"])
+@pytest.mark.parametrize("use_adm", [True, False])
+def test_sliding_mode_controllers_equal_the_numpy_laws(law, use_adm):
+    rng = np.random.default_rng(9)
+    lam, phi, mu, a = (rng.uniform(1.0, 20.0, 8) for _ in range(4))
+    h = {"h1": rng.uniform(5, 20, 8), "h2": rng.uniform(30, 60, 8)} if use_adm else {}
+    model = ArmModel.from_config(CONFIG, inertia_uncertainty=0.05 if use_adm else 0.0)
+    system = LTASMC(model=model, lambda_=lam, phi=phi, mu=mu, k0=np.zeros(8), adaptive_law=law, a=a, **h)
+    context = system.CreateDefaultContext()
+    for _ in range(5):
+        q, v, s, Z = _state(rng)
+        inputs = {"state": np.concatenate((q, v)), "s": s, "Z": Z, "F_meas": rng.uniform(0, 12)}
+        inputs |= {name: rng.normal(scale=10.0, size=8) for name in ("s_r", "s_r_dot", "s_r_ddot")}
+        xi = [rng.normal(size=8) for _ in range(3)] if use_adm else [np.zeros(8)] * 3
+        if use_adm:
+            inputs |= dict(zip(("xi1", "xi2", "xi1_dot"), xi, strict=True))
+        _fix(system, context, **inputs)
+        k = rng.uniform(0, 5, 8)
+        context.SetDiscreteState(system._k, k)
+        out = system.control(context)
+        fd = model.evaluate_reference(q, v, s, Z)
+        e_c, e_c_dot, r = sliding_variable(s - inputs["s_r"], fd.s_dot - inputs["s_r_dot"], xi[0], xi[2], lam)
+        k_used = a * np.abs(r) if law == "static" else k
+        v_cmd = feature_acceleration_command(inputs["s_r_ddot"], xi[2], xi[1], e_c_dot, r, k_used, lam, phi,
+                                             system._h1, system._h2)  # fmt: skip
+        np.testing.assert_array_equal(out.e_c, e_c)
+        np.testing.assert_array_equal(out.r, r)
+        np.testing.assert_array_equal(out.tau, computed_torque(fd, v_cmd, float(inputs["F_meas"]), N_W))
+        np.testing.assert_array_equal(out.k_next, update_gain(k_used, r, law, mu, a, 1e-3))
+        np.testing.assert_array_equal(out.feature_accel_map, np.linalg.solve(fd.M, fd.J_s.T).T)
+
+
+def test_pvfc_equals_the_numpy_law():
+    rng = np.random.default_rng(10)
+    system = PVFC(model=MODEL, K_dv=20.0, K_pv=50.0, K_pf=0.01, K_if=0.03)
+    context = system.CreateDefaultContext()
+    for _ in range(5):
+        q, v, s, Z = _state(rng)
+        s_d, s_d_dot, s_d_ddot = (rng.normal(scale=10.0, size=8) for _ in range(3))
+        F_d, F_meas, integral = 10.0, rng.uniform(0, 12), rng.normal()
+        _fix(system, context, state=np.concatenate((q, v)), s=s, Z=Z, s_d=s_d, s_d_dot=s_d_dot, s_d_ddot=s_d_ddot,
+             F_d=F_d, F_meas=F_meas)  # fmt: skip
+        context.SetDiscreteState(system._integral, [integral])
+        out = system.control(context)
+        fd = MODEL.evaluate_reference(q, v, s, Z)
+        a_vision = s_d_ddot - 20.0 * (fd.s_dot - s_d_dot) - 50.0 * (s - s_d)
+        e_f = float(F_d - F_meas)
+        want = pvfc_torque(fd.M, fd.Cv, fd.tau_g, fd.J_s, fd.Jdot_s_v, MODEL.tool_jacobian(), fd.J_tip, N_W,
+                           a_vision, 0.01 * e_f + 0.03 * integral, F_meas)  # fmt: skip
+        np.testing.assert_array_equal(out.tau, want)
+        np.testing.assert_array_equal(out.e_c, s - s_d)
+        assert out.e_f == e_f
+
+
+def test_contact_force_equals_the_reference_with_drakes_shift():
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        X = RigidTransform(RollPitchYaw(*rng.normal(size=3)), rng.normal(size=3))
+        f, p, w, alpha, acc = (rng.normal(size=3) * 10 ** rng.uniform(-3, 2) for _ in range(5))
+        m, g, n = rng.uniform(0.01, 1.0), np.array([0.0, 0.0, -9.81]), np.array([0.0, 0.0, 1.0])
+        A = SpatialAcceleration(alpha, acc)
+        R = X.rotation().matrix()
+        out = np.empty(3)
+        assert kernels.contact_force(X.GetAsMatrix34(), f, p, w, A.get_coeffs(), m, g, n, out) == contact_normal_force(
+            R, f, p, w, A, m, g, n
+        )
+        np.testing.assert_array_equal(out, contact_force_W(R, f, p, w, A, m, g))
+
+
+def test_auxiliary_dynamics_advance_equals_the_numpy_transition():
+    rng = np.random.default_rng(12)
+    system = AuxiliaryDynamics(h1=rng.uniform(5, 20, 8), h2=rng.uniform(30, 60, 8), num_joints=6)
+    context = system.CreateDefaultContext()
+    value = AbstractValue.Make(np.zeros((3, 8)))
+    for dtau in (np.zeros(6), rng.normal(size=6), np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])):
+        context.SetDiscreteState(rng.normal(size=16))
+        _fix(system, context, delta_tau=dtau, feature_accel_map=rng.normal(size=48))
+        system._calc_advanced(context, value)
+        x1, x2 = system.advanced_state(context)
+        np.testing.assert_array_equal(value.get_value(), np.vstack((x1, x2, -system._h1 * x1 + x2)))
+
+
+def test_saturation_equals_numpy_with_disturbance_infinite_limits_and_nan():
+    rng = np.random.default_rng(13)
+    lo, hi = np.array([-8.0, -np.inf, -1, -8, -8, -8]), np.array([8.0, np.inf, 1, 8, 8, 8])
+    for tau in (rng.normal(scale=10, size=6), np.array([np.nan, 1.0, -3.0, 9.0, -9.0, 0.0])):
+        w, out = rng.normal(size=6), np.empty(6)
+        for fraction in (0.0, 0.01):
+            kernels.saturate(tau, lo, hi, fraction, w, out)
+            sat = saturate(tau, lo, hi)
+            np.testing.assert_array_equal(out, sat + fraction * np.abs(sat) * w if fraction > 0 else sat)
+        kernels.saturation_loss(tau, lo, hi, out)
+        np.testing.assert_array_equal(out, saturate(tau, lo, hi) - tau)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # the singular case, refused
+def test_solves_are_numpys_and_refuse_singular_matrices():
+    rng = np.random.default_rng(14)
+    for _ in range(50):
+        A, B = rng.normal(size=(6, 6)) + 3 * np.eye(6), rng.normal(size=(6, 8))
+        np.testing.assert_array_equal(kernels.solve(A, B[:, 0]), np.linalg.solve(A, B[:, 0]))
+        np.testing.assert_array_equal(kernels.solve(np.asfortranarray(A), B.T.T), np.linalg.solve(A, B))
+        np.testing.assert_array_equal(kernels.lstsq(A, B[:, 1]), np.linalg.lstsq(A, B[:, 1], rcond=None)[0])
+    with pytest.raises(np.linalg.LinAlgError):
+        kernels.solve(np.zeros((6, 6)), np.ones(6))
+    assert kernels.all_finite(np.ones(3)) and not kernels.all_finite(np.array([1.0, np.inf]))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The C kernels check what they are given: a wrong layout, type or size is an error naming the argument, never a
+# read past an array or a silently transposed matrix.
+
+
+def test_kernels_refuse_wrong_arguments():
+    s, Z = np.zeros(8), np.ones(4)
+    X_F = np.asfortranarray(np.eye(3, 4))
+    with pytest.raises(TypeError, match="argument 0: a column-major"):
+        kernels.camera_measure(np.ascontiguousarray(X_F), P_WA, F, CX, CY, 640.0, 480.0, s, Z)
+    with pytest.raises(TypeError, match="argument 7: an output array must be writable"):
+        ro = np.zeros(8)
+        ro.flags.writeable = False
+        kernels.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, ro, Z)
+    with pytest.raises(ValueError, match="argument 8: 4 entries expected, got 3"):
+        kernels.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, s, np.ones(3))
+    with pytest.raises(TypeError, match="argument 1: a 1-d float64 array"):
+        kernels.saturation_loss(np.zeros(6), np.zeros(6, dtype=np.float32), np.ones(6), np.zeros(6))
+    with pytest.raises(TypeError, match="argument 0: a contiguous vector"):
+        kernels.all_finite(np.zeros(8)[::2])
+    with pytest.raises(TypeError, match="argument 3: a float is needed"):
+        kernels.saturate(np.zeros(6), -np.ones(6), np.ones(6), "0.1", np.zeros(6), np.zeros(6))
+    with pytest.raises(TypeError, match="takes 4 arguments, got 3"):
+        kernels.saturation_loss(np.zeros(6), -np.ones(6), np.ones(6))
+
+
+def test_a_run_does_not_load_numba():
+    """The kernels are C: a simulation no longer loads numba's LLVM runtime (about 150 MB per process)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from drake_vsadmit.config import Config; "
+        "from drake_vsadmit.running.simulate import run_simulation;"
+        "run_simulation(Config(), duration_s=0.01); print('numba' in sys.modules, 'llvmlite' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.split()[-2:] == ["False", "False"]

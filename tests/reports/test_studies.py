@@ -1,0 +1,102 @@
+"""The studies' analysis on synthetic sweep folders: the numbers in docs/studies.md come from the runs.
+
+Each study's real spec is planned (so the specs in studies/ stay valid), and its summary.csv is filled with
+metrics from a known model; the document must then say what that model implies (where a controller fails, the
+tangential error against the kinematic lag) and show every study's table and figure.
+"""
+
+import csv
+import math
+import shutil
+
+import pytest
+
+from drake_vsadmit.config import load_config
+from drake_vsadmit.reports import studies
+from drake_vsadmit.running.sweep import SPEC_FILE, SUMMARY_FILE, load_spec, plan_sweep, summary_columns
+
+
+def _model_metrics(run, config) -> dict[str, float]:
+    """A made-up but deterministic response: force error grows with the latency (0.5 N at 49 ms), PVFC twice as
+    much; the tangential error is exactly the kinematic lag; everything else a function of the run."""
+    cam, tr, c = config.camera, config.trajectory, config.control
+    scale = 2.0 if run.controller == "pvfc" else 1.0
+    v = tr.circle_radius_m * tr.circle_rate_rad_per_s
+    lag = v * (cam.latency_s + 0.5 * cam.sample_period_s + c.period_s)
+    metrics = {key: 0.1 + 0.01 * run.seed for key in studies.METRICS}
+    metrics.update(
+        convergence_time_s=0.9 + cam.latency_s,
+        max_force_error_N=scale * (0.01 + 10.0 * cam.latency_s),
+        rms_force_error_N=0.1 * scale * (0.01 + 10.0 * cam.latency_s) + config.surface.friction,
+        rms_tangential_error_m=lag,
+        rms_tangential_force_N=10.0 * config.surface.friction,
+    )
+    return metrics
+
+
+def _write_sweep(folder, spec_path):
+    spec = load_spec(spec_path)
+    plan = plan_sweep(spec)
+    folder.mkdir(parents=True)
+    shutil.copyfile(spec_path, folder / SPEC_FILE)
+    columns = summary_columns(spec)
+    with (folder / SUMMARY_FILE).open("w", newline="") as f:
+        writer = csv.DictWriter(f, columns)
+        writer.writeheader()
+        for run in plan.runs:
+            row = {"run_id": run.run_id, "controller": run.controller, "seed": run.seed, "status": "ok", "error": ""}
+            row.update({k: v for k, v in run.point})
+            row.update(_model_metrics(run, run.config))
+            row["wall_time_s"] = 1.0
+            writer.writerow({k: row.get(k, "") for k in columns})
+    return len(plan.runs)
+
+
+@pytest.fixture(scope="module")
+def doc(tmp_path_factory):
+    out = tmp_path_factory.mktemp("studies")
+    n = 0
+    for study in studies.STUDIES:
+        for spec_name in study.specs:
+            n += _write_sweep(out / spec_name, studies.STUDIES_DIR / f"{spec_name}.yaml")
+    doc = out / "docs" / "studies.md"
+    studies.write_studies_doc(out, doc, [], [("1 worker", 60.0), ("2 workers", 100.0)], "test", 1.0)
+    return doc.read_text(), n
+
+
+def test_every_study_has_its_section_table_and_figure(doc):
+    text, n = doc
+    for study in studies.STUDIES:
+        assert f"## {study.title}" in text
+    assert "Not run" not in text
+    assert text.count("![") >= 6
+    assert "| 2 workers | 100 |" in text
+
+
+def test_study_1_says_where_each_controller_fails(doc):
+    """Max force error 0.01 + 10 L (PVFC twice): LTASMC exceeds 0.5 N only at 66 ms, PVFC from 33 ms."""
+    text, _ = doc
+    case1 = text[text.index("**case1**"): text.index("**case3**")]
+    ltasmc = case1[case1.index("LTASMC fails at"): case1.index(";", case1.index("LTASMC fails at"))]
+    assert "66 ms" in ltasmc and "33 ms" not in ltasmc
+    pvfc = case1[case1.index("PVFC fails at"):].split(".")[0]
+    assert "33 ms" in pvfc and "66 ms" in pvfc and "10 ms" not in pvfc
+
+
+def test_study_1_compares_the_tangential_error_with_the_kinematic_lag(doc):
+    """The synthetic tangential error is the lag itself: every ratio is 1.00."""
+    text, _ = doc
+    sentence = text[text.index("divided by the kinematic lag"):].split("(1 means")[0]
+    assert "1.00–1.00" in sentence
+
+
+def test_friction_study_reports_the_tangential_force(doc):
+    text, _ = doc
+    assert "At μ = 0.5 the tool feels a tangential force of LTASMC 5.00 N" in text
+
+
+def test_the_lag_prediction_is_latency_plus_half_a_frame_plus_a_tick():
+    config = load_config(studies._case_file("camera_rate_latency_case1"))
+    v = config.trajectory.circle_radius_m * config.trajectory.circle_rate_rad_per_s
+    assert studies._predicted_lag_m(0.0333, 0.010, config) == pytest.approx(v * (0.010 + 0.01665 + 0.001))
+    assert math.isclose(studies._predicted_lag_m(0.001, 0.0, config), v * 0.0015)
