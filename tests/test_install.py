@@ -96,7 +96,7 @@ def test_wheel_holds_the_package_and_its_data(wheel):
     assert len(data) >= 6
     assert data - names == set()
     # The kernels compiled for this platform (the build compiles _kernels.c; the checkout's own .so is not copied).
-    assert [n for n in names if n.startswith("drake_vsadmit/_kernels.") and n.endswith(".so")], sorted(names)
+    assert [n for n in names if n.startswith("drake_vsadmit/model/_kernels.") and n.endswith(".so")], sorted(names)
 
 
 def test_wheel_install_runs_outside_the_checkout(fresh_venv, tmp_path):
