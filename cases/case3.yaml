@@ -1,6 +1,6 @@
 # Case 3 of the paper (Section 5.3): saturation tau in [-12, 12] Nm, the controllers' inertia model
 # M_hat = M + 0.05 diag(M) (eq. 54), white Gaussian noise on the image features and the force feedback
-# (sigma = 10^(-32/20) = 0.025 px and 0.025 N, paper-notes 15) and a 1 % random torque disturbance
+# (sigma = 10^(-32/20) = 0.025 px and 0.025 N, docs/modelling.md, 'Noise levels') and a 1 % random torque disturbance
 # tau_d = 0.01 |tau| N(0, 1) per joint per tick.  All draws come from `seed`.
 case: case3
 controller: ltasmc

@@ -18,7 +18,7 @@
   Masses and inertias: as sd7_700.urdf, except that link3's 0.4 kg are shared by seg3 (0.28 kg) and seg4
   (0.12 kg, a 0.05 m x 0.025 m radius roll housing).  Reflected motor inertia: j4 is a wrist-class drive
   like j5..j7 (rotor 1e-5 kg m^2, gear ratio 100: 0.1 kg m^2 reflected).  Effort limits 1000 Nm, so that
-  the TorqueSaturation block is the only torque limiter (paper-notes 18).
+  the TorqueSaturation block is the only torque limiter (docs/modelling.md, 'Effort limits').
   Frames: ee_tip (contact point, on the polisher), eye_cam (optical frame: +z optical axis, +x right,
   +y down; the same pose in the last link seg7 as the sd7 camera in link6), wrist_ft_weld (weld
   seg7 -> polisher; its reaction force is what the wrist force sensor reads).

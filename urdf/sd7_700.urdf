@@ -1,14 +1,14 @@
 <?xml version="1.0"?>
 <!--
-  SD7/700-class desktop 6R arm with a spherical wrist (paper-notes 17; no public model of the STEP SD7/700 exists).
+  SD7/700-class desktop 6R arm with a spherical wrist (docs/modelling.md, 'Arm'; no public model of the STEP SD7/700 exists).
   Geometry: J2 axis 0.433 m above the base, shoulder offset 0.03 m, upper arm 0.35 m, elbow offset 0.03 m,
   forearm 0.35 m (J3 to wrist centre), wrist centre to flange 0.08 m, flange to tool tip 0.10 m.
   Zero pose: upper arm vertical, forearm along +x.  J1 about z; J2, J3, J5 about -y; J4, J6 about x.
   At q(0) = [0, 0, 0, 0, -1.4708, 0.5236] the frame tool_tip is at (0.398, 0, 0.6339) m.
   Masses and inertias: a desktop arm of ~5 kg (tests check positive definiteness and triangle inequalities).
-  Reflected motor inertia: drake:rotor_inertia * drake:gear_ratio^2 per joint (docs/modelling.md, "Robot").
+  Reflected motor inertia: drake:rotor_inertia * drake:gear_ratio^2 per joint (docs/modelling.md, 'Robot').
   Effort limits: set far above anything a controller here commands, so that the TorqueSaturation block is
-  the only torque limiter (paper-notes 18).
+  the only torque limiter (docs/modelling.md, 'Effort limits').
   Frames: tool_tip (contact point, on the tool), camera (optical frame: +z optical axis, +x right, +y down),
   ft_sensor (weld flange -> tool; its reaction force is what the wrist force sensor reads).
 -->
@@ -169,7 +169,7 @@
   </joint>
 
   <frame name="tool_tip" link="tool" xyz="0.1 0 0" rpy="0 0 0"/>
-  <!-- Eye-in-hand camera on the flange bracket (paper-notes 19): at q(0) it sits 0.16 m ahead of and 0.26 m above
+  <!-- Eye-in-hand camera on the flange bracket (docs/modelling.md, 'Camera mount'): at q(0) it sits 0.16 m ahead of and 0.26 m above
        the tool tip in the world, aimed at (0.6, 0, 0.3), image "up" towards world +x. -->
   <frame name="camera" link="link6" xyz="-0.102728 0.092578 0.16035" rpy="-1.60014 -0.5236 -1.570796"/>
 

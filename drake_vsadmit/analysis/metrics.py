@@ -1,4 +1,4 @@
-"""Metrics of a run, as functions of its time series (definitions also in docs/modelling.md, "Metrics")."""
+"""Metrics of a run, as functions of its time series (definitions also in docs/modelling.md, 'Metrics')."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import numpy as np
 from drake_vsadmit.config import Config
 from drake_vsadmit.files.markdown import format_number, md_cell
 
-#: Window of the steady-state metrics [s]: after the t = 3 s transient has died out (paper-notes 12).
+#: Window of the steady-state metrics [s]: after the t = 3 s transient has died out
+#: (docs/modelling.md, 'The t = 3 s switch').
 STEADY_WINDOW_S = (5.0, 20.0)
 POSITION_TOLERANCE_M = 1e-3
 IMAGE_TOLERANCE_PX = 1.0
@@ -37,7 +38,7 @@ class Metric:
 
 
 #: Every metric a run reports, by key: the one home of their names, labels, units and formats.  Definitions
-#: are in docs/modelling.md ("Metrics"); the steady window is STEADY_WINDOW_S, the approach [0, hold_end_s].
+#: are in docs/modelling.md ('Metrics'); the steady window is STEADY_WINDOW_S, the approach [0, hold_end_s].
 METRICS: dict[str, Metric] = {
     m.key: m
     for m in (

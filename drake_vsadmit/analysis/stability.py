@@ -7,7 +7,8 @@ What is checked, and how:
   and adaptive gains k (px/s²).  Eq. (44) adds px²/s² and px²/s⁴ (and k̇ = |r| − μ k of (34) needs a unit
   "1/s²" in front of |r|): we compute it numerically as written, in the logged units.
 - **k̄ (Assumption 1)** bounds the disturbance's effect on ṙ.  In the computed-torque form of the control
-  law (paper-notes 1) the closed loop is ṙ = −K sgn r − Φ r + γ on range(J_s), γ = J_s M⁻¹ τ_d (px/s²),
+  law (docs/modelling.md, 'Computed-torque form') the closed loop is ṙ = −K sgn r − Φ r + γ on range(J_s),
+  γ = J_s M⁻¹ τ_d (px/s²),
   with τ_d = tau_applied − sat(tau_cmd) the torque disturbance actually injected (sat with the configured
   bounds; the identity when saturation is disabled).  The saturation deficit sat(τ) − τ is not in τ_d: it
   is what the auxiliary dynamic model (23)-(28) compensates.  We take k̄_i = max_t |γ_i(t)| over every
@@ -17,11 +18,11 @@ What is checked, and how:
   hold and the sensors' one-sample latency, and the part of v outside range(J_s).  ``k_bar`` can be given
   explicitly instead.
 - **Θ and ζ (47):** Θ(t) = min(2 λ_min(Φ) / λ_max(M̄(t)), λ_min(μ)), ζ = ½ k̄ᵀ diag(μ) k̄, with
-  M̄ = J_s⁺ᵀ M J_s⁺ (eq. 11) restricted to range(J_s) (it is 8×8 of rank 6, paper-notes 1): from the thin
-  SVD J_s = U Σ Vᵀ its nonzero eigenvalues are eig(Σ⁻¹ Vᵀ M V Σ⁻¹).  J_s and M come from an
-  :class:`~drake_vsadmit.model.robot.ArmModel` built with inertia_uncertainty = 0 (the *true* plant M, not the
-  controller's M̂), evaluated at the logged (q, v, s, Z) every ``stride``-th sample; Θ is interpolated
-  linearly in between (exact for stride = 1).  Units are mixed exactly as in the paper: Φ is in 1/s and M̄
+  M̄ = J_s⁺ᵀ M J_s⁺ (eq. 11) restricted to range(J_s) (it is 8×8 of rank 6, docs/modelling.md,
+  'Computed-torque form'): from the thin SVD J_s = U Σ Vᵀ its nonzero eigenvalues are eig(Σ⁻¹ Vᵀ M V Σ⁻¹).
+  J_s and M come from an :class:`~drake_vsadmit.model.robot.ArmModel` built with inertia_uncertainty = 0 (the
+  *true* plant M, not the controller's M̂), evaluated at the logged (q, v, s, Z) every ``stride``-th sample; Θ is
+  interpolated linearly in between (exact for stride = 1).  Units are mixed exactly as in the paper: Φ is in 1/s and M̄
   in kg·m²/px², so 2 λ_min(Φ)/λ_max(M̄) is in px²/(kg·m²·s) and compared with μ in 1/s.  We compute Θ as
   written; with the default gains and camera (λ_max(M̄) ≈ 10⁻³) the first term is ≈ 10⁴ and Θ = λ_min(μ).
 - **Unit-consistent Θ.** The step of (47) from −rᵀΦr to −(2 λ_min(Φ)/λ_max(M̄))·½ rᵀr treats ½ rᵀM̄r as
@@ -33,8 +34,8 @@ What is checked, and how:
   V̇ + ΘV − ζ, its largest relative value (V̇ + ΘV − ζ)/(ΘV + ζ), the times of the largest violations
   (distinct events) and the observed rate Θ_obs = min (ζ − V̇)/V (the largest Θ for which the bound holds at
   every sample of the set).  Samples within ``discontinuity_halfwidth_s`` of a known discontinuity (the
-  t = 3 s switch of circle, z step and force command, paper-notes 12) are left out of those sets and
-  reported on their own (``near_discontinuities``), not hidden.
+  t = 3 s switch of circle, z step and force command, docs/modelling.md, 'The t = 3 s switch') are left out
+  of those sets and reported on their own (``near_discontinuities``), not hidden.
 - **Bounds (40) and (49):** V ≤ ζ / (Θ (1 − ε)) and ‖r‖ ≤ sqrt(2 ζ / (λ_min(M̄) Θ (1 − ε))), evaluated
   with the time-minimum over ``window`` of Θ and of λ_min(M̄)·Θ, against the observed max V, max |r_i|
   and max ‖r‖ in ``window``.  (40) holds for any ε ∈ (0, 1); the weakest bound is ε → 0, the default

@@ -59,7 +59,7 @@ class ConfigError(ValueError):
 
 @dataclass
 class RobotConfig:
-    """The arm: URDF and named frames (paper-notes 17)."""
+    """The arm: URDF and named frames (docs/modelling.md, 'Arm')."""
 
     #: URDF path; relative paths are resolved against the repository's ``urdf/`` folder.
     urdf: str = "sd7_700.urdf"
@@ -81,17 +81,18 @@ class CameraConfig:
     focal_length_px: float = 1000.0
     principal_point_px: list[float] = field(default_factory=lambda: [512.0, 512.0])
     image_size_px: list[int] = field(default_factory=lambda: [1024, 1024])
-    #: "analytic": the four points projected exactly (paper-notes 21); "rendered": Drake's RgbdSensor renders
-    #: the scene (four coloured marker spheres at features_W_m) and a detector finds the markers in each image
-    #: (drake_vsadmit.station.rendered_camera; docs/modelling.md, "Rendered camera").
+    #: "analytic": the four points projected exactly; "rendered": Drake's RgbdSensor renders the scene (four
+    #: coloured marker spheres at features_W_m) and a detector finds the markers in each image
+    #: (drake_vsadmit.station.rendered_camera; docs/modelling.md, 'Rendered camera').
     mode: str = "analytic"
-    #: Sampling period [s] (paper-notes 21: 1 kHz by default); measurements are held between samples.  For the
-    #: rendered camera, one frame per period (30-60 Hz is what cameras do; 1 kHz renders 1000 frames/s).
+    #: Sampling period [s] (docs/modelling.md, 'Sampling and latency': 1 kHz by default); measurements are held
+    #: between samples.  For the rendered camera, one frame per period (30-60 Hz is what cameras do; 1 kHz renders
+    #: 1000 frames/s).
     sample_period_s: float = 1e-3
     #: Latency [s] from taking a frame to the controller having it: a frame taken at t is delivered at the first
-    #: control tick at or after t + latency_s (docs/modelling.md, "Sampling and latency"); 0: the next tick.
+    #: control tick at or after t + latency_s (docs/modelling.md, 'Sampling and latency'); 0: the next tick.
     latency_s: float = 0.0
-    #: Standard deviation of the Gaussian pixel noise [px] (paper-notes 15: 0.025 px in Case 3).
+    #: Standard deviation of the Gaussian pixel noise [px] (docs/modelling.md, 'Noise levels': 0.025 px in Case 3).
     pixel_noise_std_px: float = 0.0
     #: Rendered camera only: where Z comes from, "depth_image" (the rendered depth at the centroid) or
     #: "kinematics" (the camera pose, as the analytic sensor), and the marker spheres' radius [m].
@@ -119,7 +120,7 @@ class SurfaceConfig:
     #: Effective normal stiffness K_e [N/m] of tool and surface together (series combination).
     stiffness_N_per_m: float = 1.0e4
     #: Effective normal damping D_e [N s/m], realised as Hunt-Crossley dissipation D_e / F_ref at the
-    #: operating force F_ref (docs/modelling.md, "Contact").
+    #: operating force F_ref (docs/modelling.md, 'Contact').
     damping_N_s_per_m: float = 0.57
     damping_reference_force_N: float = 10.0
     #: Coulomb friction of the tool on the surface (the pair's dynamic coefficient; frictionless in the paper).
@@ -134,10 +135,10 @@ class SurfaceConfig:
 
 @dataclass
 class ForceSensorConfig:
-    """Wrist force sensor: scalar normal force F_n >= 0 on the plane (paper-notes 7)."""
+    """Wrist force sensor: scalar normal force F_n >= 0 on the plane (docs/modelling.md, 'Force sign')."""
 
     sample_period_s: float = 1e-3
-    #: Standard deviation of the Gaussian force noise [N] (paper-notes 15: 0.025 N in Case 3).
+    #: Standard deviation of the Gaussian force noise [N] (docs/modelling.md, 'Noise levels': 0.025 N in Case 3).
     noise_std_N: float = 0.0
 
 
@@ -156,14 +157,14 @@ class TrajectoryConfig:
     circle_center_W_m: list[float] = field(default_factory=lambda: [0.3, 0.0, 0.4])
     circle_radius_m: float = 0.05
     circle_rate_rad_per_s: float = 0.5
-    #: Force command [N], switched on at force_start_s (paper-notes 12).
+    #: Force command [N], switched on at force_start_s (docs/modelling.md, 'The t = 3 s switch').
     force_N: float = 10.0
     force_start_s: float = 3.0
 
 
 @dataclass
 class AdmittanceConfig:
-    """Vision-admittance reference (eqs. 18-22 as paper-notes 4-6 decide).
+    """Vision-admittance reference (eqs. 18-22 as decided in docs/modelling.md, 'Vision-admittance reference').
 
     Along the surface normal: B_a ë_p + D_a ė_p + K_a e_p = k_p e_f + k_j ∫ e_f, with K_a = K_e / rho.
     rho = 1 is the paper's literal stiffness (admittance = environment, K_a = K_e); the default rho = 200 is
@@ -208,7 +209,7 @@ class LTASMCConfig:
 
 @dataclass
 class ASMCConfig:
-    """Conventional adaptive SMC baseline (eq. 55, paper-notes 8): LTASMC with k̇ = a |r| ("integral") or the
+    """Conventional adaptive SMC baseline (eq. 55, docs/modelling.md, 'ASMC'): LTASMC with k̇ = a |r| ("integral") or the
     literal static k = a |r| ("static"); the sliding variable's λ, φ and k(0) are its own, with LTASMC's values
     as defaults."""
 
@@ -233,21 +234,22 @@ class PVFCConfig:
 class ControlConfig:
     """What all controllers share: the control period and the controller's model of the arm."""
 
-    #: Control period [s] of the controller, the ADM and the saturation block (1 kHz, paper-notes 21).
+    #: Control period [s] of the controller, the ADM and the saturation block (1 kHz, docs/modelling.md,
+    #: 'Sampling and latency').
     period_s: float = 1e-3
     #: Relative inertia error of the controllers' model: M_hat = M + delta * diag(M) (eq. 54; 0.05 in Case 3).
     inertia_uncertainty: float = 0.0
     #: The camera counts as lost when the frame the controller holds is older than it can be when all is well
     #: (camera.latency_s + camera.sample_period_s + period_s) by more than this [s], or fewer than min_features
     #: features are valid; the controller then follows the camera-loss policy
-    #: (docs/modelling.md, "Faults"), and returns to the feature law when fresh frames come back.
+    #: (docs/modelling.md, 'Faults'), and returns to the feature law when fresh frames come back.
     camera_timeout_s: float = 0.1
     min_features: int = 3
 
 
 @dataclass
 class FaultsConfig:
-    """Faults a real cell has (docs/modelling.md, "Faults"): all off by default, each drawn from ``seed``.
+    """Faults a real cell has (docs/modelling.md, 'Faults'): all off by default, each drawn from ``seed``.
 
     Windows are [start_s, duration_s] in simulated time; features are numbered 1..N as A1..AN.
     """
@@ -269,7 +271,7 @@ class FaultsConfig:
 
 @dataclass
 class SaturationConfig:
-    """Actuator saturation (eq. 2) and the unknown torque disturbance tau_d (paper-notes 15)."""
+    """Actuator saturation (eq. 2) and the unknown torque disturbance tau_d (docs/modelling.md, 'Noise levels')."""
 
     enabled: bool = False
     tau_max_Nm: list[float] = field(default_factory=lambda: _vec(8.0, 6))

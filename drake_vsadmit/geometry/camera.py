@@ -135,7 +135,7 @@ def features_of_translating_camera(
     origin moves with position p_WC, velocity v_WC and acceleration a_WC (world frame).
 
     This is how the desired and reference feature trajectories are generated: the task holds the tool
-    orientation of q(0) (paper-notes 13), so the camera only translates.
+    orientation of q(0) (docs/modelling.md, 'Orientation'), so the camera only translates.
     """
     p = points_in_camera(R_WC, p_WC, p_WP)
     # All points share one velocity and acceleration: (1, 3) rows broadcast over the N points.

@@ -3,7 +3,7 @@
 Phases: approach t in [0, t_a] (eq. 52), hold at the approach target until t_h, then the circle of eq. 53,
 continued past t = 20 s.  The transition at t_h is what the paper prescribes: a velocity step (the circle
 starts with speed R w), a step of 0.5 mm in z (0.4005 -> 0.4) and the force command, all at once
-(paper-notes 12).
+(docs/modelling.md, 'The t = 3 s switch').
 """
 
 from __future__ import annotations

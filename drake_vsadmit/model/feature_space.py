@@ -41,7 +41,7 @@ def feature_space_pinv_solve(J_s: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CameraLossPolicy:
-    """What a controller does when its camera fails (docs/modelling.md, "Faults").
+    """What a controller does when its camera fails (docs/modelling.md, 'Faults').
 
     The camera is lost when the frame the controller holds is older than ``timeout_s`` or fewer than
     ``min_features`` features are valid.  With some features hidden but enough left, the law runs on the valid

@@ -321,8 +321,9 @@ class ArmModel:
         return self.plant.CalcBiasTerm(self.context) - self.plant.CalcGravityGeneralizedForces(self.context)
 
     def task_geometry(self, q0: np.ndarray) -> tuple[np.ndarray, RigidTransform]:
-        """R_WT: the tool (contact-frame) orientation at q0, held along the task (paper-notes 13), and X_TC:
-        the camera pose in the tool frame, by this model's kinematics.  Leaves the model's state at (q0, 0)."""
+        """R_WT: the tool (contact-frame) orientation at q0, held along the task (docs/modelling.md, 'Orientation'),
+        and X_TC: the camera pose in the tool frame, by this model's kinematics.  Leaves the model's state at
+        (q0, 0)."""
         q0 = np.asarray(q0, dtype=float)
         self.set_state(q0, np.zeros(self.plant.num_velocities()))
         X_WT = self.contact_frame.CalcPoseInWorld(self.context)
@@ -437,6 +438,6 @@ def intrinsics_of(config: Config) -> PinholeIntrinsics:
 
 
 def nominal_task_geometry(config: Config) -> tuple[np.ndarray, RigidTransform]:
-    """R_WT: the tool orientation held along the task (that of q(0), paper-notes 13), and X_TC: the camera
-    pose in the tool-tip frame, both from the arm model at q(0)."""
+    """R_WT: the tool orientation held along the task (that of q(0), docs/modelling.md, 'Orientation'), and X_TC:
+    the camera pose in the tool-tip frame, both from the arm model at q(0)."""
     return ArmModel.from_config(config).task_geometry(config.robot.q0_rad)

@@ -288,8 +288,9 @@ def _explanations(g: dict, config, stability: dict | None = None) -> str:
     paper_force = paper_values("case1", "force_convergence_time_s").values()
     paper_tangential = max(paper_values("case1", "max_tangential_error_m").values())
     lines = [
-        f"- **Approach times.** The tool starts {e0 * 100:.1f} cm from p_d(0) (paper-notes 11). With the paper's "
-        f"gains the sliding dynamics r = ė + λe, ṙ ≈ −φr (μ = 200 keeps K ≈ |r|/μ small, paper-notes 10) give the "
+        f"- **Approach times.** The tool starts {e0 * 100:.1f} cm from p_d(0) (modelling.md, 'Initial step'). "
+        f"With the paper's gains the sliding dynamics r = ė + λe, ṙ ≈ −φr (μ = 200 keeps K ≈ |r|/μ small, "
+        f"modelling.md, 'μ = 200') give the "
         f"error response e0 (φe^(−λt) − λe^(−φt))/(φ − λ) with λ = {lam:g}, φ = {phi:g}: it is below 1 mm after "
         f"{t_lt[1e-3]:.2f} s and below 1 cm after {t_lt[1e-2]:.2f} s. PVFC's PD (K_pv = {pv.K_pv:g}, "
         f"K_dv = {pv.K_dv:g}) has poles −{a_pv:.2f} and −{b_pv:.2f}: {t_pv[1e-3]:.2f} s to 1 mm, "
@@ -300,7 +301,7 @@ def _explanations(g: dict, config, stability: dict | None = None) -> str:
         "1 mm with its own gains from this start; they are close to what a 1 cm criterion gives (the paper does "
         "not state its criterion).",
         f"- **Tangential error.** The camera sample reaches the controller one period T = {T * 1e3:g} ms late "
-        f"(docs/modelling.md, Sampling), so on the circle (speed {v_circle * 1e3:.0f} mm/s) a controller that "
+        f"(modelling.md, 'Sampling and latency'), so on the circle (speed {v_circle * 1e3:.0f} mm/s) a controller that "
         f"tracks the delayed features leads the path by v·T = {v_circle * T:.1e} m: the tangential error of "
         f"LTASMC and ASMC. It is below the paper's {paper_number(paper_tangential)} m but it is a property of the "
         "sampling, not of the law.",
@@ -308,7 +309,7 @@ def _explanations(g: dict, config, stability: dict | None = None) -> str:
         f"(1/ρ + k_p)/k_j: {tau_rho[config.admittance.rho]:.2f} s for our calibrated ρ = "
         f"{config.admittance.rho:g} (faster still with D_a, see modelling.md) and {tau_rho[1.0]:.2f} s for the "
         f"literal ρ = 1, which cannot give the paper's {paper_number(min(paper_force))}–"
-        f"{paper_number(max(paper_force))} s (paper-notes 5). PVFC's force loop is its own PI "
+        f"{paper_number(max(paper_force))} s (modelling.md, 'Stiffness ratio ρ'). PVFC's force loop is its own PI "
         f"(K_pf = {pv.K_pf:g}, K_if = {pv.K_if:g}) against the vision PD, hence its slower force convergence.",
         _chatter_sentence(g),
         _stability_sentence(stability or {}),
@@ -367,7 +368,8 @@ def write_results(
         else "No Case 1 run.\n",
         "\n## Stability claim (eqs. 39, 44, 47, 49) checked along the LTASMC runs\n",
         "V = ½ rᵀr + ½ (k − k̄)ᵀ(k − k̄) with k̄ from the disturbance actually injected; Θ and ζ as the paper "
-        "defines them with M̄ restricted to range(J_s) (paper-notes 1). See `drake_vsadmit/analysis/stability.py`.\n",
+        "defines them with M̄ restricted to range(J_s) (modelling.md, 'Computed-torque form'). "
+        "See `drake_vsadmit/analysis/stability.py`.\n",
         stability_section(outcomes),
         "## Figures\n",
         "\n".join(f"### {cap}\n\n![{cap}](figures/{p.name})\n" for cap, p in figs) + "\n",

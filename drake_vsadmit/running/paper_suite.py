@@ -21,8 +21,8 @@ from drake_vsadmit.config import Config, ConfigError, case_path, load_config, re
 from drake_vsadmit.files.atomic import json_safe, write_json_atomic
 from drake_vsadmit.running.run_folder import run_case, write_stability
 
-#: Fields whose Case 3 values (cases/case3.yaml, paper-notes 15) are switched on in Case 1 as a control
-#: experiment: the pixel and force noise, nothing else.
+#: Fields whose Case 3 values (cases/case3.yaml, docs/modelling.md, 'Noise levels') are switched on in Case 1 as a
+#: control experiment: the pixel and force noise, nothing else.
 CASE1_NOISE_FIELDS = ("camera.pixel_noise_std_px", "force_sensor.noise_std_N")
 
 

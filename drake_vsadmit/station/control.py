@@ -144,8 +144,8 @@ def AddVisionAdmittanceControl(
             frames must be the same as camera_frame and tool_frame of the simulated arm.
         config: the parameters (see the module docstring); ``config.controller`` names the controller.
         n_W: the surface's outward normal in world.
-        q0_rad: the joint positions whose tool orientation and camera mount the task holds (paper-notes 13);
-            default ``config.robot.q0_rad``.
+        q0_rad: the joint positions whose tool orientation and camera mount the task holds
+            (docs/modelling.md, 'Orientation'); default ``config.robot.q0_rad``.
         connect_actuation: connect the saturated torque to the arm's actuation input port.
         scene_graph: the plant's SceneGraph; needed for ``camera.mode: rendered`` (the camera renders it).
     """

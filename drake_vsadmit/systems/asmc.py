@@ -38,7 +38,7 @@ class ASMC(LTASMC):
     Eq. (55) reads k_i = a_i |r_i| with a_i = 1, "other elements the same as Controller 1" (the same
     sliding variable, auxiliary dynamics and computed-torque form; ports and units as :class:`LTASMC`).
     Read literally it is a static gain; the conventional adaptive law of the paper's reference is
-    k̇_i = a_i |r_i| (paper-notes 8).  ``law="integral"`` (default) integrates it exactly over a tick,
+    k̇_i = a_i |r_i| (docs/modelling.md, 'ASMC').  ``law="integral"`` (default) integrates it exactly over a tick,
     ``law="static"`` is the literal k = a |r|.  ``h1 = h2 = None``: no auxiliary dynamics, no ξ ports.
     """
 

@@ -51,7 +51,7 @@ class AuxiliaryDynamics(LeafSystem):
 
     ``delta_tau`` (n, Nm) is Δτ = sat(τ) - τ from the saturation block; ``feature_accel_map`` (m·n,
     row-major) is J_s M̂⁻¹ from the controller, so Δr = J_s M̂⁻¹ Δτ (eq. 23 with pseudo-inverses,
-    paper-notes 2: the feature acceleration lost to saturation, px/s²).  Per feature (eq. 24):
+    docs/modelling.md, 'ADM input': the feature acceleration lost to saturation, px/s²).  Per feature (eq. 24):
 
         ξ̇′₁ = -Ĥ₁ ξ′₁ + ξ′₂,   ξ̇′₂ = -Ĥ₂ ξ′₂ + Δr.
 

@@ -32,7 +32,7 @@ class DesiredTrajectory(LeafSystem):
     (:func:`drake_vsadmit.geometry.trajectory.desired_tool_position`).  F_d (1, N): 0 before the force
     start, the command after.  s_d, ṡ_d, s̈_d (2N each; px, px/s, px/s²) and Z_d (N, m): the projections
     of the world features seen from the desired camera pose, which is the tool pose (p_d, R_WT) composed
-    with the fixed camera mount X_TC; the tool orientation R_WT is held constant (paper-notes 13).
+    with the fixed camera mount X_TC; the tool orientation R_WT is held constant (docs/modelling.md, 'Orientation').
 
     Args:
         cfg: the trajectory parameters.

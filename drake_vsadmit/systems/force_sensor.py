@@ -71,8 +71,8 @@ class ForceSensor(LeafSystem):
     measures.  Like a calibrated sensor with a known payload, the block removes the tool's own weight and
     inertia (mass m, centre of mass p_TcmT): the contact force on the tool is
     f_contact = m (a_WTcm - g) - f_reaction, and F_n = n · f_contact with n the plane normal
-    (paper-notes 7: e_f = F_d - F_n, the reaction of eq. 1's F_e).  Sampled every ``period_s`` and held;
-    ``F_meas`` = F_n + sigma N(0, 1) from (seed, tick), ``F_n`` is the noise-free sample (for logs).
+    (docs/modelling.md, 'Force sign': e_f = F_d - F_n, the reaction of eq. 1's F_e).  Sampled every ``period_s``
+    and held; ``F_meas`` = F_n + sigma N(0, 1) from (seed, tick), ``F_n`` is the noise-free sample (for logs).
     ``F_t`` [N] is the magnitude of the contact force's part along the plane (friction), noise-free, for logs.
 
     Faults (``faults``, a :class:`~drake_vsadmit.model.faults.ForceFaults`): ``F_meas`` gains bias + drift t (an

@@ -45,7 +45,7 @@ def feature_acceleration_command(
 
 
 def computed_torque(fd: FeatureDynamics, v_cmd: np.ndarray, F_n: float, n_W: np.ndarray) -> np.ndarray:
-    """τ = M J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e  (paper-notes 1: (32)-(35) with τ = J_sᵀ τ̄).
+    """τ = M J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e: (32)-(35) with τ = J_sᵀ τ̄ (docs/modelling.md, 'Computed-torque form').
 
     J_s⁺ b by :func:`feature_space_pinv_solve` (a solve of the normal equations for n <= 6 joints, the
     minimum-norm solution for redundant arms).  The contact term uses the measured
@@ -60,7 +60,7 @@ def update_gain(k: np.ndarray, r: np.ndarray, law: str, mu: np.ndarray, a: np.nd
     """Adaptive gain after one period with |r| held.
 
     leakage (34): k̇ = |r| - μ k, exact: k⁺ = e^{-μT} k + (1 - e^{-μT}) |r| / μ;
-    integral (the conventional law, paper-notes 8): k̇ = a |r|, k⁺ = k + a |r| T;
+    integral (the conventional law, docs/modelling.md, 'ASMC'): k̇ = a |r|, k⁺ = k + a |r| T;
     static (eq. 55 read literally): k = a |r|.
     """
     ar = np.abs(r)
@@ -104,11 +104,11 @@ class LTASMC(LeafSystem):
 
     - e_sf = s - s_r, ṡ = J_s q̇, e_c = e_sf - ξ′₁ (29), r = ė_c + Λ e_c (30);
     - v = s̈_r - Ĥ₁ ξ̇′₁ - Ĥ₂ ξ′₂ - Λ ė_c - K sgn(r) - Φ r (32)-(33);
-    - τ = M̂ J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e (35) in the computed-torque form of paper-notes 1;
+    - τ = M̂ J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e (35) (docs/modelling.md, 'Computed-torque form');
     - the gains k (m) by the adaptive law (34), k(0) = k0.
 
     ``tau`` (n, Nm) is held until the next tick.  ``feature_accel_map`` = J_s M̂⁻¹ (m·n, row-major) of
-    the same tick, for the auxiliary dynamics' Δr = J_s M̂⁻¹ Δτ (eq. 23, paper-notes 2).  ``r``, ``k``,
+    the same tick, for the auxiliary dynamics' Δr = J_s M̂⁻¹ Δτ (eq. 23, docs/modelling.md, 'ADM input').  ``r``, ``k``,
     ``e_c`` are for logs.  At initialization τ = C q̇ - g (gravity compensation) and k = k0 (the sensors
     sample at initialization too, simultaneously); the periodic update at t = 0 then computes the first
     full control from those samples.
@@ -116,7 +116,7 @@ class LTASMC(LeafSystem):
     The auxiliary dynamic model is switched by its rates alone: with ``h1``, ``h2`` given the controller
     has the ports ``xi1``, ``xi2``, ``xi1_dot`` (the diagram above); with ``h1 = h2 = None`` it has none of
     them and ξ ≡ 0 (the "without ADM" controller of Case 2).  ``adaptive_law`` selects (34) ("leakage",
-    this controller) or the conventional laws of the ASMC baseline (eq. 55, paper-notes 8), whose gains
+    this controller) or the conventional laws of the ASMC baseline (eq. 55, docs/modelling.md, 'ASMC'), whose gains
     ``a`` replace μ.
 
     With a ``camera_loss`` policy (:class:`~drake_vsadmit.model.feature_space.CameraLossPolicy`: a camera that can

@@ -62,11 +62,11 @@ class PVFC(LeafSystem):
         - tau
         - e_c
 
-    Eqs. (56)-(57) with e_s = s - s_d, the tracking error of the desired features (paper-notes 9; not the
+    Eqs. (56)-(57) with e_s = s - s_d, the tracking error of the desired features (docs/modelling.md, 'PVFC'; not the
     admittance's s_r - s_d), a_vision = s̈_d - K_dv ė_s - K_pv e_s (px/s²), and the force PI
     a_force = K_pf e_f + K_if ∫e_f with e_f = F_d - F_meas (N) (:func:`pvfc_torque`); F_e in (57) is the
-    reaction of the plane on the tool, +F_n n (paper-notes 7), so e_f > 0 accelerates the tool into the
-    plane.  Discrete at ``period_s`` with zero-order hold; the force integral is its state.  Because PVFC
+    reaction of the plane on the tool, +F_n n (docs/modelling.md, 'Force sign'), so e_f > 0 accelerates the tool
+    into the plane.  Discrete at ``period_s`` with zero-order hold; the force integral is its state.  Because PVFC
     tracks the surface path itself, it holds the penetration that F_d needs only through the force
     integral.  ``tau`` (n, Nm), ``e_c`` = e_s (m, px, the error this law drives to zero) for logs.  At
     initialization τ = C q̇ - g.  With a ``camera_loss`` policy it also has the inputs ``valid`` (N) and

@@ -29,7 +29,7 @@ class TorqueSaturation(LeafSystem):
     ``tau_applied`` = sat(τ) + τ_d [Nm] goes to the plant's actuation input; ``delta_tau`` = sat(τ) - τ
     [Nm] goes to the auxiliary dynamic model (the disturbance is unknown to it).  Eq. (1) writes
     -τ_d; the sign of a zero-mean Gaussian does not matter.  τ_d = fraction · |sat(τ)| ⊙ N(0, 1)
-    (paper-notes 15), the standard-normal draw taken per joint at every ``period_s`` tick from
+    (docs/modelling.md, 'Noise levels'), the standard-normal draw taken per joint at every ``period_s`` tick from
     (seed, tick) and held.  Limits may be ±inf (no saturation).  ``joint_torque_scale`` (n, a fault: a weak
     actuator) scales what each joint gets, ``tau_applied`` = scale ⊙ (sat(τ) + τ_d); ``delta_tau`` does not
     see it (the ADM knows the limits, not the weak joint).

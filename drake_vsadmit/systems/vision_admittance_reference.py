@@ -23,8 +23,8 @@ def discretize_admittance(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation of B ë + D ė + K e = u: x = [e, ė], x⁺ = Ad x + Bd u.
 
-    Exact for any B, D, K, so the literal admittance (D/K = 57 µs, paper-notes 6) is as stable at 1 kHz
-    as the calibrated one.
+    Exact for any B, D, K, so the literal admittance (D/K = 57 µs, docs/modelling.md, 'Discretisation') is as
+    stable at 1 kHz as the calibrated one.
     """
     A = np.array([[0.0, 1.0], [-stiffness / inertia, -damping / inertia]])
     Bc = np.array([0.0, 1.0 / inertia])
@@ -41,7 +41,7 @@ def steady_state_offset(k_p: float, k_j: float, stiffness: float, e_f: float, in
 
 
 class VisionAdmittanceReference(LeafSystem):
-    """The vision-admittance model as a reference generator (eqs. 18-22, as paper-notes 4-7 decide).
+    """The vision-admittance model as a reference generator (eqs. 18-22; modelling.md, 'Vision-admittance reference').
 
     .. pydrake_system::
 
@@ -77,7 +77,7 @@ class VisionAdmittanceReference(LeafSystem):
     acceleration over the last period, (ė_p(t_k) - ė_p(t_{k-1}))/T: for an admittance much faster than the
     sampling (the literal D_e/K_e = 57 µs) the instantaneous ë_p sampled once per period is aliased and
     biased, the mean is not.  Deviation from the paper: (19)-(21) are not used as written (their matrices are
-    singular and their factors in the wrong order, paper-notes 4).
+    singular and their factors in the wrong order, docs/modelling.md, 'Admittance form').
     """
 
     _FIRST_ORDER_STEP_M = 1e-5  # central-difference step for the first-order mapping's derivative

@@ -1,4 +1,4 @@
-"""Metric definitions (docs/modelling.md, "Metrics") on signals whose answers are known in closed form."""
+"""Metric definitions (docs/modelling.md, 'Metrics') on signals whose answers are known in closed form."""
 
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ CASE_FILES = sorted(CASES_DIR.glob("*.yaml"))
 CASES = ("case1", "case2", "case3")
 RUN_CONTROLLERS = ("ltasmc", "ltasmc-noadm", "asmc", "pvfc")
 DURATION = 0.3
-SIGMA_32DB = 10.0 ** (-32.0 / 20.0)  # MATLAB wgn power -32 dBW (paper-notes 15)
+SIGMA_32DB = 10.0 ** (-32.0 / 20.0)  # MATLAB wgn power -32 dBW (docs/modelling.md, 'Noise levels')
 
 
 def _config(case, controller="ltasmc", seed=None):

@@ -1,5 +1,5 @@
 """Each fault of ``faults:`` (and camera latency) in a closed loop: the run completes, the fault is visible in
-the logs, and the controller degrades as docs/modelling.md ("Faults") says."""
+the logs, and the controller degrades as docs/modelling.md ('Faults') says."""
 
 import numpy as np
 import pytest

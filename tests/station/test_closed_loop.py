@@ -46,7 +46,7 @@ def test_approach_converges_in_position(approach):
     ts = approach.timeseries
     t = ts["t"]
     err = np.linalg.norm(ts["p_tool"] - ts["p_d"], axis=1)
-    assert err[0] > 0.1  # the 17 cm initial step of paper-notes 11
+    assert err[0] > 0.1  # the 17 cm initial step (docs/modelling.md, 'Initial step')
     assert err[-1] < 1e-3
     assert np.all(err[t >= t[-1] - 0.1] < 1e-3)
     # Before the force command the reference is the desired path.
@@ -143,7 +143,8 @@ def test_contact_force_converges_to_command(contact):
     ts, config = contact.timeseries, contact.config
     F_d = config.trajectory.force_N
     np.testing.assert_array_equal(ts["F_d"], F_d)
-    # More than three time constants of the force loop (about 0.3 s, paper-notes 5) after the start.
+    # More than three time constants of the force loop (about 0.3 s, docs/modelling.md, 'Stiffness ratio ρ') after
+    # the start.
     assert abs(ts["F_n"][-1] - F_d) < 0.02 * F_d
     # The tangential position stays on p_d within the paper's 1e-4 m; along the normal it follows p_r.
     tangential = np.linalg.norm(ts["p_tool"][-100:, :2] - ts["p_d"][-100:, :2], axis=1)

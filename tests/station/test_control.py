@@ -263,7 +263,7 @@ def test_variant_approach_converges_like_the_sd7(approach_7, approach_sd7):
     ts, ref = approach_7.timeseries, approach_sd7.timeseries
     t = ts["t"]
     err = _position_error(ts)
-    assert err[0] > 0.1  # the 17 cm initial step of paper-notes 11
+    assert err[0] > 0.1  # the 17 cm initial step (docs/modelling.md, 'Initial step')
     assert err[-1] < POSITION_TOLERANCE_M
     assert err[-1] < 1e-2 * err[0]
     nominal = err[0] * (2.0 * np.exp(-LAMBDA * t) - np.exp(-PHI * t))

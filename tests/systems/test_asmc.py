@@ -1,4 +1,5 @@
-"""ASMC (eq. 55, paper-notes 8): the integral and static adaptive laws through the ports, torque as LTASMC's."""
+"""ASMC (eq. 55; docs/modelling.md, 'ASMC'): the integral and static adaptive laws through the ports, torque as
+LTASMC's."""
 
 import numpy as np
 import pytest

@@ -148,12 +148,15 @@ def _ideal_plant_force_error(system, context, duration_s):
     [
         (CONFIG.admittance.rho, None, None, (0.5, 2.0)),  # the configured admittance
         (50.0, None, None, (0.5, 2.5)),
-        (CONFIG.admittance.rho, 0.57, 0.001, (0.1, 1.5)),  # the environment's D_e, B_e (paper-notes 5, 6)
+        # the environment's D_e, B_e (docs/modelling.md, 'Stiffness ratio ρ', 'Discretisation')
+        (CONFIG.admittance.rho, 0.57, 0.001, (0.1, 1.5)),
         (1.0, 0.57, 0.001, (0.2, 2.0)),  # the literal admittance: 12.75 s
     ],
 )
-def test_force_loop_time_constant_matches_paper_notes(rho, damping, inertia, window):
-    """With perfect tracking the force error decays with time constant (1/rho + k_p)/k_j (paper-notes 5).
+def test_force_loop_time_constant_matches_formula(rho, damping, inertia, window):
+    """With perfect tracking the force error decays with time constant (1/rho + k_p)/k_j.
+
+    docs/modelling.md, 'Stiffness ratio ρ'.
 
     That formula neglects B_a and D_a; to first order D_a shortens the time constant by D_a / K_eff with
     K_eff = K_a + k_p K_e.  The decay must also equal the slow root of the loop's characteristic polynomial
