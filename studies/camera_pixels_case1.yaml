@@ -1,5 +1,5 @@
 # Real pixels against the analytic camera at the same frame rate (30 Hz and 1 kHz), LTASMC and PVFC, Case 1.
-# 1 kHz rendering draws 1000 frames per simulated second (about 55 ms each here): the slow part of `make studies`,
+# 1 kHz rendering draws 1000 frames per simulated second (tens of ms each): the slow part of `make studies`,
 # hence 6 s runs (the steady window is [5, 6] s).
 case: 1
 controllers: [ltasmc, pvfc]

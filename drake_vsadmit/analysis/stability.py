@@ -68,7 +68,7 @@ from drake_vsadmit.model.robot import ArmModel
 
 #: Controllers whose gains follow the leakage law (34) that the proof of Section 4.3 assumes.
 LEAKAGE_CONTROLLERS = ("ltasmc", "ltasmc-noadm")
-#: Default evaluation stride of the arm model: a 20 s run at 1 kHz takes 4000 evaluations (about 0.5 s).
+#: Default evaluation stride of the arm model: a 20 s run at 1 kHz takes 4000 evaluations instead of 20000.
 DEFAULT_STRIDE = 5
 DEFAULT_WINDOW_S = (5.0, 20.0)
 #: Start of the "after the t = 3 s transient" sample set [s].

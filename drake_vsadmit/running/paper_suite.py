@@ -167,8 +167,8 @@ def _warm_up() -> None:
 
 
 def expected_cost(spec: RunSpec) -> float:
-    """A run's relative cost, to start the longest first: its simulated time, and about 40 % more when its
-    time series are saved and plotted (measured: a 20 s run simulates in ~5 s, its figures take ~2.5 s)."""
+    """A run's relative cost, to start the longest first: its simulated time, 1.4 times that when its time
+    series are saved and plotted.  A rough weight: only the order in which the runs start depends on it."""
     duration = spec.duration_s if spec.duration_s is not None else spec.config().simulation.duration_s
     return float(duration) * (1.4 if spec.save_timeseries else 1.0)
 

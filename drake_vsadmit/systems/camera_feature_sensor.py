@@ -13,7 +13,7 @@ from drake_vsadmit.model.faults import CameraFaults, FrameDrops, in_any_window, 
 from drake_vsadmit.model.noise import CAMERA_STREAM, SeededNoise, tick_index
 
 #: RigidTransform composition without pydrake's Python-side wrapper (which reshapes vector arguments): the same
-#: C++ product, about 1 µs less per call.
+#: C++ product, without the wrapper's cost on every call.
 _compose = getattr(RigidTransform.multiply, "__wrapped__", RigidTransform.multiply)
 
 

@@ -133,8 +133,8 @@ class ForceSensor(LeafSystem):
 
     def _tool_inputs(self, context: Context) -> tuple:
         """The four plant inputs reduced to what the kernels take: X_WT (3 x 4), the weld's reaction force,
-        p_TTcm_T, ω_WT, A_WT ([α; a]), m, g.  Each Eval converts a whole per-body list to Python (about 3 µs):
-        read once per sample, shared by F_n and F_t."""
+        p_TTcm_T, ω_WT, A_WT ([α; a]), m, g.  Each Eval converts a whole per-body list to Python, so
+        the ports are read once per sample, shared by F_n and F_t."""
         F_TJc_Jc = self._reaction_port.Eval(context)[self._joint]
         X_WT = self._poses_port.Eval(context)[self._body]
         V_WT = self._velocities_port.Eval(context)[self._body]

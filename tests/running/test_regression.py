@@ -1,10 +1,9 @@
-"""Nothing changes but the code: short runs of every controller against signals recorded before a refactor.
+"""A change of code that must not change results does not: short runs of every controller against recorded signals.
 
 ``tests/data/reference_signals.npz`` holds every logged signal (every 10th row) of 1 s runs of Case 1 (all four
 controllers), Case 2 (with and without the ADM) and Case 3 (seed 1: noise, disturbance, inertia error,
-saturation), recorded at the commit named in ``reference_signals.json`` before the package's layer above the
-blocks was restructured (issue 7).  The same configurations must give the same signals to 1e-9 (relative,
-with an absolute floor of 1e-9 in each signal's unit), and the same metrics.
+saturation), recorded at the commit named in ``reference_signals.json``.  The same configurations must give the
+same signals to 1e-9 (relative, with an absolute floor of 1e-9 in each signal's unit), and the same metrics.
 """
 
 import json
@@ -47,7 +46,7 @@ def test_signals_and_metrics_unchanged(reference, case, controller, seed):
     np.testing.assert_allclose(result.timeseries["feature_age_s"][1:], config.control.period_s, atol=1e-12)
     metrics = compute_metrics(result.timeseries, config)
     for key, value in INFO["metrics"][name].items():
-        if metrics[key] is None:  # since issue 9, a metric whose window a 1 s run does not cover has no value
+        if metrics[key] is None:  # a metric whose window a 1 s run does not cover has no value
             assert key in metrics[NOT_COVERED_KEY], f"{name}: {key} is None but not reported as not covered"
         elif value is None:  # recorded as not reached
             assert not math.isfinite(metrics[key]), f"{name}: {key} = {metrics[key]}"
