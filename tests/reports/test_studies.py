@@ -100,3 +100,22 @@ def test_the_lag_prediction_is_latency_plus_half_a_frame_plus_a_tick():
     v = config.trajectory.circle_radius_m * config.trajectory.circle_rate_rad_per_s
     assert studies._predicted_lag_m(0.0333, 0.010, config) == pytest.approx(v * (0.010 + 0.01665 + 0.001))
     assert math.isclose(studies._predicted_lag_m(0.001, 0.0, config), v * 0.0015)
+
+
+def test_header_credits_the_command_only_with_the_studies_it_ran(tmp_path):
+    """A section read from an earlier command's sweeps is named as such, not credited to this command."""
+    pixels = next(s for s in studies.STUDIES if s.name == "pixels")
+    noise = next(s for s in studies.STUDIES if s.name == "noise")
+    for study in (pixels, noise):
+        for spec_name in study.specs:
+            (tmp_path / spec_name).mkdir()
+            (tmp_path / spec_name / "summary.csv").write_text("run_id\n")
+    header = studies.studies_header(tmp_path, [studies.StudyRun(pixels, 16, 0, 1.0)], "vsadmit studies --only pixels",
+                                    65.0, scaling_measured=False)
+    ran, earlier = header.split("That command ran")[1].split("The sections")
+    assert f'"{pixels.title}"' in ran and noise.title not in ran
+    assert f'"{noise.title}"' in earlier and pixels.title not in earlier
+    assert "stiffness" not in header.lower()  # a study with no sweeps at all is neither (its section says "Not run")
+    assert "from an earlier command" in header
+    none_run = studies.studies_header(tmp_path, [], "vsadmit studies --doc-only", 1.0, scaling_measured=True)
+    assert "ran no sweep" in none_run and f'"{pixels.title}"' in none_run.split("The sections")[1]
