@@ -347,7 +347,7 @@ def child_units(_spec: dict) -> dict:
     simulator = make_simulator(built, config)
     simulator.AdvanceTo(3.5)
     root = simulator.get_context()
-    force = built.control.force_sensor
+    force = built.cell.force_sensor
     context = force.GetMyContextFromRoot(root)
     poses = force.GetInputPort("body_poses")
     controller = built.control.controller

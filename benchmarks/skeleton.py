@@ -234,9 +234,9 @@ class Controller(LeafSystem):
 
 def add_skeleton(builder, robot, config, controller_plant) -> None:
     """The seven skeleton systems wired as AddVisionAdmittanceControl wires ours, and the multiplexed log sink of
-    the signals of drake_vsadmit.station.control.SIGNAL_SOURCES (the plant's state included), as build_diagram
+    the signals of drake_vsadmit.station.diagram.SIGNAL_SOURCES (the plant's state included), as build_diagram
     adds it."""
-    from drake_vsadmit.station.control import SIGNAL_SOURCES  # noqa: PLC0415
+    from drake_vsadmit.station.diagram import SIGNAL_SOURCES  # noqa: PLC0415
 
     plant = robot.plant
     weld = plant.GetJointByName(config.robot.force_sensor_joint, robot.arm)

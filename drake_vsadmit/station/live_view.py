@@ -18,6 +18,7 @@ from drake_vsadmit.config import Config, ConfigError
 from drake_vsadmit.geometry.camera import frustum_segments
 from drake_vsadmit.model.robot import RobotHandles
 from drake_vsadmit.station.camera_video import CameraFrameRecorder
+from drake_vsadmit.station.cell import CellSensors
 from drake_vsadmit.station.control import VisionAdmittanceControl
 
 #: Meshcat scene-tree prefix of what this module draws besides the plant's geometry.
@@ -88,10 +89,15 @@ def AddLiveView(
 
 
 def AddCameraVideo(
-    builder: DiagramBuilder, *, control: VisionAdmittanceControl, config: Config, max_frames: int = 300
+    builder: DiagramBuilder,
+    *,
+    cell: CellSensors,
+    control: VisionAdmittanceControl,
+    config: Config,
+    max_frames: int = 300,
 ) -> CameraFrameRecorder:
     """A frame recorder on the rendered camera (``camera.mode: rendered``), with detected and desired features."""
-    if control.rendered_camera is None:
+    if cell.rendered_camera is None:
         raise ConfigError("invalid --camera-video: it records the rendered camera; allowed with camera.mode: rendered")
     recorder = builder.AddNamedSystem(
         "camera_video",
@@ -101,8 +107,8 @@ def AddCameraVideo(
             max_frames=max_frames,
         ),
     )
-    builder.Connect(control.rendered_camera.color_image, recorder.color_image_input)
-    builder.Connect(control.camera.GetOutputPort("s"), recorder.s_input)
-    builder.Connect(control.camera.GetOutputPort("valid"), recorder.valid_input)
+    builder.Connect(cell.rendered_camera.color_image, recorder.color_image_input)
+    builder.Connect(cell.camera.GetOutputPort("s"), recorder.s_input)
+    builder.Connect(cell.camera.GetOutputPort("valid"), recorder.valid_input)
     builder.Connect(control.desired_trajectory.GetOutputPort("s_d"), recorder.s_desired_input)
     return recorder

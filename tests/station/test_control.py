@@ -37,6 +37,7 @@ from drake_vsadmit.model.robot import (
     nominal_task_geometry,
 )
 from drake_vsadmit.running.simulate import run_simulation
+from drake_vsadmit.station.cell import AddCellSensors
 from drake_vsadmit.station.control import AddVisionAdmittanceControl, VisionAdmittanceControl
 from drake_vsadmit.station.diagram import build_diagram
 from drake_vsadmit.systems import DesiredTrajectory
@@ -343,16 +344,20 @@ def add_variant_control(
         },
     )
     model = ArmModel(controller_plant, camera_frame, "ee_tip", intrinsics_of(config))
-    return AddVisionAdmittanceControl(
+    # The cell's half of the boundary (the sensors on the plant), then the control half fed by its ports.
+    sensors = AddCellSensors(
         builder,
         plant=plant,
         arm=arm,
         camera_frame=plant.GetFrameByName(camera_frame, arm),
-        tool_frame=plant.GetFrameByName("ee_tip", arm),
         force_sensor_joint=plant.GetJointByName("wrist_ft_weld", arm),
-        controller_model=model,
         config=config,
     )
+    control = AddVisionAdmittanceControl(
+        builder, measurements=sensors.measurements, controller_model=model, config=config
+    )
+    builder.Connect(control.tau_applied_output_port(), sensors.tau_input)
+    return control
 
 
 def min_feature_margin_px(desired: DesiredTrajectory, intrinsics: PinholeIntrinsics, t_end_s: float) -> float:
