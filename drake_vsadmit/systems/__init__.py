@@ -1,4 +1,4 @@
-"""One LeafSystem per block of the paper's Fig. 2."""
+"""One LeafSystem per block of the paper's Fig. 2 (and the cell's arm driver, for running over LCM)."""
 
 from drake_vsadmit.systems.asmc import ASMC
 from drake_vsadmit.systems.auxiliary_dynamics import AuxiliaryDynamics
@@ -7,6 +7,7 @@ from drake_vsadmit.systems.desired_trajectory import DesiredTrajectory
 from drake_vsadmit.systems.force_sensor import ForceSensor
 from drake_vsadmit.systems.ltasmc import LTASMC
 from drake_vsadmit.systems.pvfc import PVFC
+from drake_vsadmit.systems.torque_driver import TorqueDriver
 from drake_vsadmit.systems.torque_saturation import TorqueSaturation
 from drake_vsadmit.systems.vision_admittance_reference import VisionAdmittanceReference
 
@@ -18,6 +19,7 @@ __all__ = [
     "DesiredTrajectory",
     "ForceSensor",
     "LTASMC",
+    "TorqueDriver",
     "TorqueSaturation",
     "VisionAdmittanceReference",
 ]
