@@ -18,8 +18,9 @@ from typing import ClassVar
 import numpy as np
 
 from drake_vsadmit.analysis.metrics import FORCE_TOLERANCE_FRACTION, STEADY_WINDOW_S
+from drake_vsadmit.analysis.statistics import Summary, summarize
 from drake_vsadmit.config import Config
-from drake_vsadmit.running.paper_suite import PAPER_CONTROLLERS, Summary, summarize
+from drake_vsadmit.running.paper_suite import PAPER_CONTROLLERS
 
 #: The paper's reported values, by (case, controller) -> metric -> value (Section 5.4).
 PAPER_VALUES: dict[tuple[str, str], dict[str, float]] = {

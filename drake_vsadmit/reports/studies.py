@@ -29,10 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from drake_vsadmit.analysis.metrics import METRICS
+from drake_vsadmit.analysis.statistics import Summary, summarize
 from drake_vsadmit.config import CONTROLLERS, load_config
 from drake_vsadmit.files.atomic import write_atomic, write_json_atomic, write_text_atomic
 from drake_vsadmit.files.markdown import md_cell
-from drake_vsadmit.running.paper_suite import Summary, summarize
 from drake_vsadmit.running.sweep import load_spec, load_summary, make_executor, parse_spec, run_sweep
 
 #: A run "works" (study 1) when it completes, converges to 1 mm in the approach and keeps the force error below this.

@@ -1,7 +1,7 @@
 """``vsadmit sweep-plot``: the figures of a sweep folder, from its spec.yaml and summary.csv.
 
 - ``figures/vs_<field>.png`` for each swept field: one panel per metric, the metric against the field, one line
-  per controller: the mean and 95 % interval (Student t, :func:`drake_vsadmit.running.paper_suite.summarize`) over the
+  per controller: the mean and 95 % interval (Student t, :func:`drake_vsadmit.analysis.statistics.summarize`) over the
   runs at that value, i.e. over the seeds and, when other fields are swept too, over their values (the
   marginal effect of the field);
 - ``figures/heatmap_<metric>.png`` when exactly two fields are swept: the mean of the metric over the seeds in
@@ -21,8 +21,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from drake_vsadmit.analysis.metrics import METRICS
+from drake_vsadmit.analysis.statistics import summarize
 from drake_vsadmit.files.atomic import write_atomic
-from drake_vsadmit.running.paper_suite import summarize
 from drake_vsadmit.running.run_folder import STATUS_OK
 from drake_vsadmit.running.sweep import FIGURES_DIR, load_summary
 

@@ -1,4 +1,4 @@
-"""Batches of runs: the paper's run matrix, parallel execution over processes, and statistics over seeds.
+"""Batches of runs: the paper's run matrix, parallel execution over processes, and the runs grouped for the report.
 
 Each run is independent and deterministic for its configuration (every random draw comes from its seed),
 so running in parallel changes nothing but the wall time.
@@ -11,11 +11,8 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
-from scipy import stats
 
 from drake_vsadmit.config import Config, ConfigError, case_path, load_config, replace
 from drake_vsadmit.files.atomic import json_safe, write_json_atomic
@@ -247,38 +244,6 @@ def run_all(
     finally:
         progress_bar.close()
     return outcomes  # type: ignore[return-value]
-
-
-@dataclass
-class Summary:
-    """Mean and 95 % confidence interval (Student t) of one metric over n runs."""
-
-    mean: float
-    low: float
-    high: float
-    n: int
-    values: list[float] = field(default_factory=list)
-
-    def text(self, fmt: str = "{:.3g}") -> str:
-        if self.n == 0 and self.values:
-            return "not reached"  # the runs exist but none reached the criterion (e.g. never converged)
-        if self.n == 0 or not math.isfinite(self.mean):
-            return "n/a"
-        if self.n == 1:
-            return fmt.format(self.mean)
-        return f"{fmt.format(self.mean)} [{fmt.format(self.low)}, {fmt.format(self.high)}]"
-
-
-def summarize(values: list[float]) -> Summary:
-    """Mean and 95 % CI of the finite values (NaN runs, e.g. never converged, are counted out and listed)."""
-    v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
-    if len(v) == 0:
-        return Summary(math.nan, math.nan, math.nan, 0, list(values))
-    mean = float(v.mean())
-    if len(v) == 1:
-        return Summary(mean, mean, mean, 1, list(values))
-    half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v)))
-    return Summary(mean, mean - half, mean + half, len(v), list(values))
 
 
 def group_metrics(outcomes: list[RunOutcome]) -> dict[tuple[str, str], list[dict[str, object]]]:
