@@ -1,5 +1,5 @@
 # Case 1 of the paper (Section 5.3): no uncertainty, no disturbance, no input saturation.
-# Everything not set here is the paper's default (drake_vsadmit/config.py).
+# Everything not set here is the paper's default (drake_vsadmit/config/).
 case: case1
 controller: ltasmc
 seed: 0

@@ -1,4 +1,5 @@
-"""Configuration: the paper's defaults, case files, validation errors naming the field, YAML round trip."""
+"""Configuration in and out of YAML: case files, loading over the defaults, unknown keys, the round trip,
+dotted-path changes."""
 
 import dataclasses
 
@@ -24,36 +25,6 @@ def as_plain(obj):
     if isinstance(obj, list):
         return [as_plain(x) for x in obj]
     return obj
-
-
-def test_defaults_are_the_papers_values():
-    c = Config()
-    assert c.validate() is c
-    assert c.ltasmc.lambda_ == [5.0] * N_FEATURES
-    assert c.ltasmc.phi == [10.0] * N_FEATURES
-    assert c.ltasmc.mu == [200.0] * N_FEATURES
-    assert c.auxiliary_dynamics.h1 == [13.0] * N_FEATURES
-    assert c.auxiliary_dynamics.h2 == [50.0] * N_FEATURES
-    assert c.admittance.k_p == 0.02
-    assert c.admittance.k_j == 0.08
-    assert c.camera.focal_length_px == 1000.0
-    assert c.camera.image_size_px == [1024, 1024]
-    assert c.robot.q0_rad == [0.0, 0.0, 0.0, 0.0, -1.4708, 0.5236]
-    assert c.surface.stiffness_N_per_m == 1.0e4
-    assert c.surface.damping_N_s_per_m == 0.57
-    assert c.trajectory.force_N == 10.0
-    assert c.saturation.tau_max_Nm == [8.0] * 6
-    assert c.saturation.tau_min_Nm == [-8.0] * 6
-    assert len(c.camera.features_W_m) == 4
-    assert c.controller == "ltasmc"
-    assert c.admittance_stiffness_N_per_m() == pytest.approx(c.admittance.model_stiffness_N_per_m / c.admittance.rho)
-    assert c.admittance.model_stiffness_N_per_m == c.surface.stiffness_N_per_m  # matched by default
-
-
-def test_default_lists_are_not_shared_between_instances():
-    a, b = Config(), Config()
-    a.ltasmc.phi[0] = 99.0
-    assert b.ltasmc.phi[0] == 10.0
 
 
 def test_load_case1():
@@ -86,37 +57,6 @@ def test_no_source_gives_defaults():
 
 
 @pytest.mark.parametrize(
-    ("yaml", "field"),
-    [
-        ("admittance:\n  k_p: -0.1\n", "admittance.k_p"),
-        ("admittance:\n  k_j: -1\n", "admittance.k_j"),
-        ("admittance:\n  rho: 0\n", "admittance.rho"),
-        ("ltasmc:\n  lambda_: [5, 5, 5, -5, 5, 5, 5, 5]\n", "ltasmc.lambda_[3]"),
-        ("ltasmc:\n  phi: [10, 10, 10, 10, 10, 10, 10, 0]\n", "ltasmc.phi[7]"),
-        ("ltasmc:\n  k0: [0, 0, -1, 0, 0, 0, 0, 0]\n", "ltasmc.k0[2]"),
-        ("auxiliary_dynamics:\n  h1: [13, 0, 13, 13, 13, 13, 13, 13]\n", "auxiliary_dynamics.h1[1]"),
-        ("auxiliary_dynamics:\n  h2: [50, 50, 50, 50, 50, -50, 50, 50]\n", "auxiliary_dynamics.h2[5]"),
-        ("controller: pid\n", "controller"),
-        ("ltasmc:\n  mu: [200, 200, 200]\n", "ltasmc.mu"),
-        ("auxiliary_dynamics:\n  h1: [13, 13, 13, 13, 13, 13]\n", "auxiliary_dynamics.h1"),
-        ("saturation:\n  tau_max_Nm: [8, 8, 8]\n", "saturation.tau_max_Nm"),
-        ("camera:\n  principal_point_px: [512]\n", "camera.principal_point_px"),
-        ("camera:\n  focal_length_px: -1000\n", "camera.focal_length_px"),
-        ("surface:\n  stiffness_N_per_m: 0\n", "surface.stiffness_N_per_m"),
-        ("force_sensor:\n  noise_std_N: -0.1\n", "force_sensor.noise_std_N"),
-        ("seed: -3\n", "seed"),
-        ("admittance:\n  feature_mapping: cubic\n", "admittance.feature_mapping"),
-        ("saturation:\n  tau_min_Nm: [9, -8, -8, -8, -8, -8]\n", "saturation.tau_min_Nm[0]"),
-    ],
-)
-def test_invalid_values_are_refused_naming_the_field(yaml, field):
-    with pytest.raises(ConfigError) as info:
-        load_config(data=yaml)
-    message = str(info.value)
-    assert f"{field} =" in message, message
-
-
-@pytest.mark.parametrize(
     ("yaml", "key"),
     [
         ("ltasmc:\n  lamda: [5, 5, 5, 5, 5, 5, 5, 5]\n", "lamda"),
@@ -135,17 +75,6 @@ def test_unknown_key_in_file_names_the_file(tmp_path):
     with pytest.raises(ConfigError) as info:
         load_config(f)
     assert "rhoo" in str(info.value) and "bad.yaml" in str(info.value)
-
-
-def test_validate_on_python_object():
-    c = Config()
-    c.ltasmc.mu = [200.0] * 7
-    with pytest.raises(ConfigError, match=r"ltasmc\.mu"):
-        c.validate()
-    c = Config()
-    c.auxiliary_dynamics.h2[4] = float("nan")
-    with pytest.raises(ConfigError, match=r"auxiliary_dynamics\.h2\[4\]"):
-        c.validate()
 
 
 def test_dump_load_round_trip():

@@ -1,0 +1,135 @@
+"""One case's whole configuration, :class:`Config`: the top-level choices (case name, controller, seed), one
+section per part of the cell and the controller, and how the simulator integrates.
+
+:meth:`Config.validate` checks the top-level fields and asks each section to validate its own, passing the
+counts that sections depend on (the arm's joints, the camera's features).
+"""
+
+import re
+from dataclasses import dataclass, field
+
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
+
+from drake_vsadmit.config.cell import CameraConfig, FaultsConfig, ForceSensorConfig, RobotConfig, SurfaceConfig
+from drake_vsadmit.config.checks import finite, positive, require
+from drake_vsadmit.config.controller import (
+    ASMCConfig,
+    AuxiliaryDynamicsConfig,
+    ControlConfig,
+    LTASMCConfig,
+    PVFCConfig,
+    SaturationConfig,
+)
+from drake_vsadmit.config.names import CASE_NAME_PATTERN, CONTROLLERS
+from drake_vsadmit.config.reference import AdmittanceConfig, TrajectoryConfig
+
+#: Drake's integration schemes without an error estimate: they run fixed-step at max_step_size only.
+FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
+
+
+def _default_simulator() -> SimulatorConfig:
+    return SimulatorConfig(
+        integration_scheme="runge_kutta3",
+        accuracy=1e-4,
+        max_step_size=1e-3,
+        use_error_control=True,
+        target_realtime_rate=0.0,
+        publish_every_time_step=False,
+    )
+
+
+@dataclass
+class SimulationConfig:
+    """How long a run lasts [s] and Drake's simulator settings."""
+
+    duration_s: float = 20.0
+    simulator: SimulatorConfig = field(default_factory=_default_simulator)
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` naming the first invalid field."""
+        positive("simulation.duration_s", self.duration_s)
+        sim = self.simulator
+        require(
+            sim.integration_scheme in GetIntegrationSchemes(),
+            "simulation.simulator.integration_scheme",
+            sim.integration_scheme,
+            f"one of {GetIntegrationSchemes()}",
+        )
+        require(
+            not (sim.use_error_control and sim.integration_scheme in FIXED_STEP_SCHEMES),
+            "simulation.simulator.integration_scheme",
+            sim.integration_scheme,
+            f"an error-controlled scheme (not {list(FIXED_STEP_SCHEMES)}), or set "
+            "simulation.simulator.use_error_control: false to run it fixed-step at max_step_size",
+        )
+        positive("simulation.simulator.accuracy", sim.accuracy)
+        positive("simulation.simulator.max_step_size", sim.max_step_size)
+        # Every sample instant, noise tick and metric window counts from t = 0.
+        require(sim.start_time == 0.0, "simulation.simulator.start_time", sim.start_time, "0 (runs start at t = 0)")
+        require(
+            finite(sim.target_realtime_rate) and sim.target_realtime_rate >= 0,
+            "simulation.simulator.target_realtime_rate",
+            sim.target_realtime_rate,
+            "a finite number >= 0 (0: as fast as possible)",
+        )
+
+
+@dataclass
+class Config:
+    """Everything one simulation needs.  ``seed`` feeds every random draw."""
+
+    case: str = "case1"
+    controller: str = "ltasmc"
+    seed: int = 0
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    surface: SurfaceConfig = field(default_factory=SurfaceConfig)
+    force_sensor: ForceSensorConfig = field(default_factory=ForceSensorConfig)
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
+    auxiliary_dynamics: AuxiliaryDynamicsConfig = field(default_factory=AuxiliaryDynamicsConfig)
+    ltasmc: LTASMCConfig = field(default_factory=LTASMCConfig)
+    asmc: ASMCConfig = field(default_factory=ASMCConfig)
+    pvfc: PVFCConfig = field(default_factory=PVFCConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    saturation: SaturationConfig = field(default_factory=SaturationConfig)
+    faults: FaultsConfig = field(default_factory=FaultsConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+    def validate(self) -> "Config":
+        """Raise :class:`ConfigError` naming the first invalid field; return self when all is well."""
+        self._validate_top_level()
+        self.robot.validate()
+        self.camera.validate()
+        n_joints, n_points = len(self.robot.q0_rad), len(self.camera.features_W_m)
+        self.surface.validate()
+        self.force_sensor.validate()
+        self.trajectory.validate()
+        self.admittance.validate()
+        self.auxiliary_dynamics.validate()
+        self.ltasmc.validate()
+        self.asmc.validate()
+        self.pvfc.validate()
+        self.control.validate(n_points=n_points)
+        self.saturation.validate(n_joints=n_joints)
+        self.faults.validate(n_points=n_points, n_joints=n_joints)
+        self.simulation.validate()
+        return self
+
+    def _validate_top_level(self) -> None:
+        require(self.controller in CONTROLLERS, "controller", self.controller, f"one of {list(CONTROLLERS)}")
+        # Seeds are 32-bit: numpy's SeedSequence splits larger integers into 32-bit words, so 2**32 + k would
+        # share noise with shorter seed lists.
+        require(isinstance(self.seed, int) and 0 <= self.seed < 2**32, "seed", self.seed, "an integer in [0, 2**32)")
+        # The case name names result folders (results/<case>_<controller>): a plain name, no path.
+        plain = isinstance(self.case, str) and re.fullmatch(CASE_NAME_PATTERN, self.case) is not None
+        require(
+            plain and ".." not in self.case,
+            "case",
+            self.case,
+            "a plain name of letters, digits and _ . + - (it names result folders)",
+        )
+
+    def admittance_stiffness_N_per_m(self) -> float:
+        """K_a = K_e / rho, with K_e the controller's model of the environment (admittance.model_stiffness_N_per_m)."""
+        return self.admittance.model_stiffness_N_per_m / self.admittance.rho
