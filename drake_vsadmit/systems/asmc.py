@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_vsadmit.config import ASMC_LAWS
 from drake_vsadmit.model.feature_space import CameraLossPolicy
 from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.systems.ltasmc import LTASMC
-
-ASMC_LAWS = ("integral", "static")
 
 
 class ASMC(LTASMC):

@@ -10,6 +10,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem
 from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
+from drake_vsadmit.config import DEPTH_SOURCES
 from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera, project
 from drake_vsadmit.geometry.markers import (
     STATUS_CODES,
@@ -24,8 +25,6 @@ from drake_vsadmit.geometry.markers import (
     mark_partial,
     sphere_center_depth,
 )
-
-DEPTH_SOURCES = ("depth_image", "kinematics")
 
 
 class FeatureDetector(LeafSystem):

@@ -8,14 +8,13 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
 from scipy.linalg import expm
 
+from drake_vsadmit.config import FEATURE_MAPPINGS
 from drake_vsadmit.geometry.camera import (
     PinholeIntrinsics,
     features_of_translating_camera,
     project_with_derivatives,
 )
 from drake_vsadmit.model import kernels
-
-MAPPINGS = ("exact", "first_order")
 
 
 def discretize_admittance(
@@ -107,8 +106,8 @@ class VisionAdmittanceReference(LeafSystem):
         ):
             if not value > 0:
                 raise ValueError(f"VisionAdmittanceReference: {name} must be > 0, got {value}")
-        if mapping not in MAPPINGS:
-            raise ValueError(f"VisionAdmittanceReference: mapping must be one of {MAPPINGS}, got {mapping!r}")
+        if mapping not in FEATURE_MAPPINGS:
+            raise ValueError(f"VisionAdmittanceReference: mapping must be one of {FEATURE_MAPPINGS}, got {mapping!r}")
         self.K, self.D, self.B = float(stiffness_N_per_m), float(damping_N_s_per_m), float(inertia_kg)
         self.k_p, self.k_j = float(k_p), float(k_j)
         self._period = float(period_s)
