@@ -112,7 +112,7 @@ class Config:
         self.pvfc.validate()
         self.control.validate(n_points=n_points)
         self.saturation.validate(n_joints=n_joints)
-        self.faults.validate(n_points=n_points, n_joints=n_joints)
+        self.faults.validate(n_points=n_points, n_joints=n_joints, rendered_camera=self.camera.mode == "rendered")
         self.simulation.validate()
         return self
 

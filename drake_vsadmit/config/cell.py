@@ -180,7 +180,8 @@ class FaultsConfig:
     camera_drop_probability: float = 0.0
     #: The camera delivers no frame in these windows [[start_s, duration_s], ...].
     camera_outages_s: list[list[float]] = field(default_factory=list)
-    #: Feature k is hidden in a window: [[k, start_s, duration_s], ...] (the camera reports it invalid).
+    #: Feature k is hidden in a window: [[k, start_s, duration_s], ...] (the camera reports it invalid; the
+    #: rendered camera renders an occluder between itself and marker k, so windows start after 0 s there).
     occlusions: list[list[float]] = field(default_factory=list)
     #: The force sensor reads F + bias + drift * t [N] (an uncalibrated, drifting sensor).
     force_bias_N: float = 0.0
@@ -190,9 +191,11 @@ class FaultsConfig:
     #: Each joint gives this fraction of the torque it is sent (a weak actuator); [] for all 1.
     joint_torque_scale: list[float] = field(default_factory=list)
 
-    def validate(self, *, n_points: int, n_joints: int) -> None:
+    def validate(self, *, n_points: int, n_joints: int, rendered_camera: bool = False) -> None:
         """Raise :class:`ConfigError` naming the first invalid field; features are numbered 1..``n_points``,
-        ``joint_torque_scale`` has one entry per joint."""
+        ``joint_torque_scale`` has one entry per joint; with ``rendered_camera`` (camera.mode: rendered) an
+        occlusion starts after 0 s: its occluder would hide the marker from the first frame, which must see
+        every marker."""
         p = self.camera_drop_probability
         require(finite(p) and 0.0 <= p < 1.0, "faults.camera_drop_probability", p, "a probability in [0, 1)")
         windows("faults.camera_outages_s", self.camera_outages_s, 2)
@@ -204,6 +207,9 @@ class FaultsConfig:
                 self.occlusions[i],
                 f"a feature number 1..{n_points} first",
             )
+            w = self.occlusions[i]
+            rendered_start = "a window starting after 0 s with camera.mode rendered"
+            require(not rendered_camera or w[1] > 0, f"faults.occlusions[{i}]", w, rendered_start)
         require(finite(self.force_bias_N), "faults.force_bias_N", self.force_bias_N, "a finite number")
         require(
             finite(self.force_drift_N_per_s), "faults.force_drift_N_per_s", self.force_drift_N_per_s, "a finite number"

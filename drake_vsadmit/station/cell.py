@@ -111,13 +111,12 @@ def _add_camera(
     cam = config.camera
     p_WA = np.asarray(cam.features_W_m, dtype=float)
     intrinsics = intrinsics_of(config)
+    faults = CameraFaults(
+        drop_probability=config.faults.camera_drop_probability,
+        outages_s=tuple(tuple(w) for w in config.faults.camera_outages_s),
+        occlusions=tuple(tuple(w) for w in config.faults.occlusions),
+    )
     if cam.mode == "rendered":
-        f = config.faults
-        if cam.latency_s or f.camera_drop_probability or f.camera_outages_s or f.occlusions:
-            raise ValueError(
-                "AddCellSensors: camera.latency_s and the camera faults are not (yet) modelled for the "
-                "rendered camera; use camera.mode: analytic for them"
-            )
         if scene_graph is None:
             raise ValueError("AddCellSensors: camera.mode 'rendered' needs the plant's scene_graph")
         rendered = AddRenderedFeatureCamera(
@@ -128,12 +127,17 @@ def _add_camera(
             p_WA=p_WA,
             intrinsics=intrinsics,
             params=RenderedCameraParams(
-                period_s=cam.sample_period_s, marker_radius_m=cam.marker_radius_m, depth_source=cam.depth_source
+                period_s=cam.sample_period_s,
+                marker_radius_m=cam.marker_radius_m,
+                depth_source=cam.depth_source,
+                latency_s=cam.latency_s,
+                delivery_period_s=config.control.period_s,
+                faults=faults,
+                seed=config.seed,
             ),
         )
         rendered.detector.set_name("camera_feature_detector")
         return rendered.detector, rendered  # the detector is connected by AddRenderedFeatureCamera
-    faults = config.faults
     camera = CameraFeatureSensor(
         body_index=int(camera_frame.body().index()),
         X_BC=camera_frame.GetFixedPoseInBodyFrame(),
@@ -144,11 +148,7 @@ def _add_camera(
         seed=config.seed,
         latency_s=cam.latency_s,
         delivery_period_s=config.control.period_s,
-        faults=CameraFaults(
-            drop_probability=faults.camera_drop_probability,
-            outages_s=tuple(tuple(w) for w in faults.camera_outages_s),
-            occlusions=tuple(tuple(w) for w in faults.occlusions),
-        ),
+        faults=faults,
     )
     camera.set_name("camera_feature_sensor")
     builder.AddSystem(camera)

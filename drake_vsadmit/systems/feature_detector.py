@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import Context, DiscreteValues, InputPort, LeafSystem
+from pydrake.systems.framework import Context, InputPort
 from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from drake_vsadmit.config import DEPTH_SOURCES
@@ -25,9 +25,15 @@ from drake_vsadmit.geometry.markers import (
     mark_partial,
     sphere_center_depth,
 )
+from drake_vsadmit.model.faults import CameraFaults
+from drake_vsadmit.systems.frame_delivery import FrameDelivery, FrameField
 
 
-class FeatureDetector(LeafSystem):
+class MarkersNotFoundError(RuntimeError):
+    """The detector's first frame did not find every marker, so it has no feature to give the controller."""
+
+
+class FeatureDetector(FrameDelivery):
     """Sampled marker detector: image features s, depths Z and validity flags from camera images.
 
     .. pydrake_system::
@@ -48,32 +54,37 @@ class FeatureDetector(LeafSystem):
 
     ``color_image`` (ImageRgba8U) and ``depth_image`` (ImageDepth32F) come from an RgbdSensor whose
     camera is the frame C with pose X_BC on body ``camera_body_index``; ``body_poses`` is the plant's
-    body-poses port.  Every ``period_s`` (and at initialization) the detector
+    body-poses port.  Every ``period_s`` (and at initialization) the detector takes a frame:
 
-    1. computes the ground truth from the kinematics: X_WC = X_WB X_BC, p_CA = X_WC⁻¹ p_WA, ``s_true`` =
+    1. the ground truth from the kinematics: X_WC = X_WB X_BC, p_CA = X_WC⁻¹ p_WA, ``s_true`` =
        the pinhole projection of the marker centres (2N, px) and ``Z_true`` = their depths (N, m);
-    2. finds the markers A_1..A_N by colour in the colour image
+    2. the markers A_1..A_N found by colour in the colour image
        (:func:`drake_vsadmit.geometry.markers.detect_markers`: one connected blob per colour, sub-pixel
        centroid, status per marker);
-    3. measures the depth of each marker centre: with ``depth_source="depth_image"`` the depth image,
+    3. the depth of each marker centre: with ``depth_source="depth_image"`` the depth image,
        bilinear at the centroid, is the depth of the sphere's front surface and Z = z + R d_z
-       (:func:`~drake_vsadmit.geometry.markers.sphere_center_depth`); with ``"kinematics"`` Z = Z_true
+       (:func:`~drake_vsadmit.geometry.sphere_image.sphere_center_depth`); with ``"kinematics"`` Z = Z_true
        ("all transforms perfectly known", as :class:`CameraFeatureSensor`) and the depth image is not read;
-    4. rejects a blob with fewer pixels than ``min_area_fraction`` of the area a whole sphere at that depth
-       would cover ("partial": partly occluded);
-    5. removes the sphere's perspective bias (the centroid of a sphere's image is the centre of an
-       ellipse, not the projection of the sphere's centre) with the known radius and the measured Z
-       (:func:`~drake_vsadmit.geometry.markers.correct_sphere_bias`) unless ``correct_sphere_bias=False``.
+    4. a blob with fewer pixels than ``min_area_fraction`` of the area a whole sphere at that depth
+       would cover is rejected ("partial": partly occluded);
+    5. the sphere's perspective bias (the centroid of a sphere's image is the centre of an ellipse, not the
+       projection of the sphere's centre) is removed with the known radius and the measured Z
+       (:func:`~drake_vsadmit.geometry.sphere_image.correct_sphere_bias`) unless ``correct_sphere_bias=False``.
 
-    It then holds until the next sample: ``s`` (2N, px) with, for a marker that is not "ok", its last
-    valid value (``initial_s``, NaN by default, until it has been seen once); ``Z`` (N, m) likewise (with
-    ``"kinematics"``: always the kinematic depth); ``valid`` (N, 1.0 where the marker was measured at this
-    sample, else 0.0); ``s_true``, ``Z_true``; ``status`` (N, codes of
+    The frame reaches the outputs by the delivery rule it shares with the analytic camera
+    (:class:`~drake_vsadmit.systems.frame_delivery.FrameDelivery`: ``latency_s``, dropped frames and outages of
+    ``faults``, drawn from ``seed``; a lost frame is not rendered).  Held until the next delivery: ``s`` (2N, px)
+    with, for a marker that is not "ok", its last delivered value (``initial_s`` until it has been seen);
+    ``Z`` (N, m) likewise (with ``"kinematics"``: always the kinematic depth); ``valid`` (N, 1.0 where the
+    marker was measured in the delivered frame, else 0.0); ``s_true``, ``Z_true``; ``status`` (N, codes of
     :data:`~drake_vsadmit.geometry.markers.STATUSES`: 0 ok, 1 missing, 2 split, 3 ambiguous, 4 truncated,
-    5 partial, 6 no_depth); ``frame_time_s`` (1, s): when the held frame was taken (a controller's feature
-    age is t - frame_time_s).
+    5 partial, 6 no_depth); ``frame_time_s`` (1, s): when the delivered frame was taken (a controller's feature
+    age is t - frame_time_s).  Occlusions of ``faults`` are not applied here: the rendered camera puts real
+    geometry in front of the marker and this detector finds it hidden.
 
-    An image whose size differs from the intrinsics raises :class:`ImageSizeError` at the sample.
+    A marker not found in the first frame (initialization) with no ``initial_s`` to hold stops the run with
+    :class:`MarkersNotFoundError` naming the marker, its status and the image area it should have had.  An image
+    whose size differs from the intrinsics raises :class:`ImageSizeError` at the sample.
     """
 
     def __init__(
@@ -90,31 +101,49 @@ class FeatureDetector(LeafSystem):
         thresholds: SegmentationThresholds | None = None,
         correct_sphere_bias: bool = True,
         initial_s: np.ndarray | None = None,
+        latency_s: float = 0.0,
+        delivery_period_s: float = 1e-3,
+        faults: CameraFaults | None = None,
+        seed: int = 0,
     ):
-        super().__init__()
-        if not period_s > 0:
-            raise ValueError(f"FeatureDetector: period_s must be > 0, got {period_s}")
         if depth_source not in DEPTH_SOURCES:
             raise ValueError(f"FeatureDetector: depth_source must be one of {DEPTH_SOURCES}, got {depth_source!r}")
         if not marker_radius_m >= 0:
             raise ValueError(f"FeatureDetector: marker_radius_m must be >= 0, got {marker_radius_m}")
-        self._p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
-        n = len(self._p_WA)
-        self._colors = np.asarray(marker_colors_rgb, dtype=float)
-        if self._colors.shape[0] != n:
-            raise ValueError(f"FeatureDetector: {n} markers in p_WA but {self._colors.shape[0]} marker colours")
+        p_WA = np.asarray(p_WA, dtype=float).reshape(-1, 3)
+        n = len(p_WA)
+        colors = np.asarray(marker_colors_rgb, dtype=float)
+        if colors.shape[0] != n:
+            raise ValueError(f"FeatureDetector: {n} markers in p_WA but {colors.shape[0]} marker colours")
+        s0 = np.full(2 * n, np.nan) if initial_s is None else np.asarray(initial_s, dtype=float).reshape(-1)
+        if s0.shape != (2 * n,):
+            raise ValueError(f"FeatureDetector: initial_s must have {2 * n} entries, got {s0.shape}")
+        super().__init__(
+            fields=(
+                FrameField("s", s0, held=True),
+                FrameField("Z", np.full(n, np.nan), held=depth_source == "depth_image"),
+                FrameField("valid", np.zeros(n)),
+                FrameField("s_true", np.full(2 * n, np.nan)),
+                FrameField("Z_true", np.full(n, np.nan)),
+                FrameField("status", np.full(n, STATUS_CODES["missing"])),
+            ),
+            period_s=period_s,
+            latency_s=latency_s,
+            delivery_period_s=delivery_period_s,
+            faults=faults,
+            seed=seed,
+        )
+        self._p_WA = p_WA
+        self._n = n
+        self._colors = colors
         self._body_index = int(camera_body_index)
         self._X_BC = X_BC
         self._intr = intrinsics
         self._radius = float(marker_radius_m)
-        self._period = float(period_s)
         self._depth_source = depth_source
         self._thresholds = thresholds or SegmentationThresholds()
         self._correct = bool(correct_sphere_bias)
-        self._n = n
-        s0 = np.full(2 * n, np.nan) if initial_s is None else np.asarray(initial_s, dtype=float).reshape(-1)
-        if s0.shape != (2 * n,):
-            raise ValueError(f"FeatureDetector: initial_s must have {2 * n} entries, got {s0.shape}")
+        self._has_initial_s = initial_s is not None
 
         self.color_image_input: InputPort = self.DeclareAbstractInputPort(
             "color_image", AbstractValue.Make(ImageRgba8U())
@@ -125,32 +154,12 @@ class FeatureDetector(LeafSystem):
         self.body_poses_input: InputPort = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()])
         )
-        self._s = self.DeclareDiscreteState(s0)
-        self._Z = self.DeclareDiscreteState(np.full(n, np.nan))
-        self._valid = self.DeclareDiscreteState(np.zeros(n))
-        self._s_true = self.DeclareDiscreteState(np.full(2 * n, np.nan))
-        self._Z_true = self.DeclareDiscreteState(np.full(n, np.nan))
-        self._status = self.DeclareDiscreteState(np.full(n, STATUS_CODES["missing"]))
-        self._frame_time = self.DeclareDiscreteState(np.zeros(1))
-        self.DeclareStateOutputPort("s", self._s)
-        self.DeclareStateOutputPort("Z", self._Z)
-        self.DeclareStateOutputPort("valid", self._valid)
-        self.DeclareStateOutputPort("s_true", self._s_true)
-        self.DeclareStateOutputPort("Z_true", self._Z_true)
-        self.DeclareStateOutputPort("status", self._status)
-        self.DeclareStateOutputPort("frame_time_s", self._frame_time)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
-        self.DeclareInitializationDiscreteUpdateEvent(self._sample)
 
     # ------------------------------------------------------------------------------------------------------
 
     @property
     def num_markers(self) -> int:
         return self._n
-
-    @property
-    def period_s(self) -> float:
-        return self._period
 
     @property
     def depth_source(self) -> str:
@@ -208,26 +217,32 @@ class FeatureDetector(LeafSystem):
             z[k] = depth_at(depth, uv[k])
         return sphere_center_depth(z, uv, self._radius, self._intr)
 
-    def _sample(self, context: Context, discrete_state: DiscreteValues) -> None:
+    def _take_frame(self, context: Context, initializing: bool) -> tuple[np.ndarray, ...]:
+        """s, Z, valid, s_true, Z_true, status of a frame taken now (the images are rendered on this Eval)."""
+        t = context.get_time()
         s_true, Z_true = self.ground_truth(self.camera_pose(context))
         color = self.color_image_input.Eval(context).data
         depth = self.depth_image_input.Eval(context).data if self._depth_source == "depth_image" else None
         try:
             c, Z, det = self.measure(color, depth, Z_true)
         except ImageSizeError as e:
-            raise ImageSizeError(f"FeatureDetector at t = {context.get_time():.4f} s: {e}") from None
-        s = context.get_discrete_state(self._s).CopyToVector()
-        Z_held = context.get_discrete_state(self._Z).CopyToVector()
-        ok = det.valid
-        s.reshape(-1, 2)[ok] = c[ok]
+            raise ImageSizeError(f"FeatureDetector at t = {t:.4f} s: {e}") from None
+        if initializing and not det.valid.all() and not self._has_initial_s:
+            raise MarkersNotFoundError(f"FeatureDetector at t = {t:.4f} s: " + self._not_found(det, s_true, Z_true))
         if self._depth_source == "kinematics":
-            Z_held = Z_true
-        else:
-            Z_held[ok] = Z[ok]
-        discrete_state.get_mutable_vector(self._s).SetFromVector(s)
-        discrete_state.get_mutable_vector(self._Z).SetFromVector(Z_held)
-        discrete_state.get_mutable_vector(self._valid).SetFromVector(ok.astype(float))
-        discrete_state.get_mutable_vector(self._s_true).SetFromVector(s_true)
-        discrete_state.get_mutable_vector(self._Z_true).SetFromVector(Z_true)
-        discrete_state.get_mutable_vector(self._status).SetFromVector(det.status_codes)
-        discrete_state.get_mutable_vector(self._frame_time).SetAtIndex(0, context.get_time())
+            Z = Z_true
+        return c.reshape(-1), Z, det.valid.astype(float), s_true, Z_true, det.status_codes
+
+    def _not_found(self, det, s_true: np.ndarray, Z_true: np.ndarray) -> str:
+        """Which markers the first frame lacks, their status and the image area a whole marker would have."""
+        area = expected_sphere_area_px(s_true.reshape(-1, 2), Z_true, self._radius, self._intr)
+        lost = [
+            f"A{k + 1} {det.status[k]} (expected {area[k]:.3g} px² at "
+            f"({s_true[2 * k]:.1f}, {s_true[2 * k + 1]:.1f}) px, found {int(det.pixel_counts[k])} px)"
+            for k in np.flatnonzero(~det.valid)
+        ]
+        w, h = self._intr.width_px, self._intr.height_px
+        return (
+            f"marker {', '.join(lost)} not found in the first frame ({w} x {h} px image, markers of radius "
+            f"{self._radius:g} m): no feature to give the controller"
+        )

@@ -112,3 +112,15 @@ def test_replace_is_a_validated_deep_copy():
 def test_replace_unknown_section_is_a_config_error():
     with pytest.raises(ConfigError, match="admitance"):
         replace(Config(), **{"admitance.rho": 1.0})
+
+
+def test_the_rendered_camera_takes_latency_and_faults_but_no_occlusion_from_t0():
+    """Latency and every camera fault are valid with the rendered camera (the build and a sweep's plan agree: both
+    accept them); an occlusion window from 0 s is refused, since the occluder would hide the marker from the first
+    frame, which must see every marker (the analytic camera's first frame does)."""
+    faults = "faults:\n  camera_drop_probability: 0.1\n  camera_outages_s: [[0.5, 0.1]]\n"
+    load_config(data=f"camera:\n  mode: rendered\n  latency_s: 0.02\n{faults}  occlusions: [[2, 0.3, 0.1]]\n")
+    refused = r"faults.occlusions\[0\] = \[2.0, 0.0, 0.1\]; allowed: a window starting after 0 s"
+    with pytest.raises(ConfigError, match=refused):
+        load_config(data="camera:\n  mode: rendered\nfaults:\n  occlusions: [[2, 0, 0.1]]\n")
+    load_config(data="faults:\n  occlusions: [[2, 0, 0.1]]\n")  # the analytic camera: its first frame sees all

@@ -1,12 +1,7 @@
 """The rendered eye-in-hand camera: Drake's pixel convention, detection accuracy at 1024², occlusion,
-wiring and roles, and the renderer probe."""
+wiring and roles."""
 
-import os
-import shutil
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,28 +30,21 @@ from pydrake.systems.sensors import RgbdSensor
 from drake_vsadmit.config import Config
 from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera
 from drake_vsadmit.geometry.markers import detect_markers, sphere_bias_px
+from drake_vsadmit.model.faults import CameraFaults
 from drake_vsadmit.model.robot import add_robot_and_surface, intrinsics_of
 from drake_vsadmit.station.rendered_camera import (
     MARKER_LABEL_BASE,
     AddRenderedFeatureCamera,
     RenderedCameraParams,
-    RendererUnavailableError,
     camera_info_of,
-    check_renderer,
     hide_from_perception,
-    renderer_status,
 )
+from drake_vsadmit.systems.feature_detector import MarkersNotFoundError
 
 CONFIG = Config()
 Q0 = np.array(CONFIG.robot.q0_rad)
 P_WA = np.asarray(CONFIG.camera.features_W_m)
 SMALL = PinholeIntrinsics(focal_length_px=250.0, cx_px=128.0, cy_px=128.0, width_px=256, height_px=256)
-
-
-def test_renderer_is_usable_here():
-    ok, message = renderer_status("EGL")
-    assert ok, message
-    check_renderer("EGL")
 
 
 @pytest.mark.parametrize("c", [32.0, 32.5, 31.75])
@@ -211,8 +199,9 @@ def test_markers_hidden_by_occluders_are_reported():
         occluder_towards(X_WC, P_WA[1], 0.5, 0.03, offset_C=(0.015, 0.0)),  # its edge crosses A2's centre
     ]
     _, cam, diagram, context = build_default_scene(intrinsics=SMALL, occluders=occluders)
-    diagram.ExecuteInitializationEvents(context)
     dc = cam.detector.GetMyContextFromRoot(context)
+    # A frame after the first (the first must see every marker: test_markers_missing_from_the_first_frame_...).
+    dc.SetDiscreteState(cam.detector.EvalUniquePeriodicDiscreteUpdate(dc))
     status = cam.detector.status_names(cam.status.Eval(dc))
     assert status[0] == "missing"
     assert status[1] in ("partial", "ambiguous")  # half a marker, next to the (shaded) occluder
@@ -220,6 +209,67 @@ def test_markers_hidden_by_occluders_are_reported():
     np.testing.assert_array_equal(cam.valid.Eval(dc), [0.0, 0.0, 1.0, 1.0])
     assert np.all(np.isnan(cam.s.Eval(dc)[:4]))  # never seen: nothing to hold
     np.testing.assert_allclose(cam.s.Eval(dc)[4:], cam.s_true.Eval(dc)[4:], atol=0.3)  # 256², r = 4 px
+
+
+def test_an_occlusion_window_puts_an_occluder_between_the_camera_and_its_marker():
+    """faults.occlusions [[2, 0.1, 0.2]]: from 0.1 s to 0.3 s a grey sphere on the ray from the camera to A2, at
+    half the distance and subtending twice A2's angle, hides it: the detector finds A2 missing (invalid, its
+    features held) and the others ok; before and after, the sphere waits behind the camera and A2 is ok."""
+    params = RenderedCameraParams(period_s=0.05, faults=CameraFaults(occlusions=((2, 0.1, 0.2),)))
+    robot, cam, diagram, context = build_default_scene(intrinsics=SMALL, params=params)
+    inspector = robot.scene_graph.model_inspector()
+    (occluder,) = cam.occluder_geometry_ids
+    assert inspector.GetPerceptionProperties(occluder) is not None
+    assert inspector.GetIllustrationProperties(occluder) is None and inspector.GetProximityProperties(occluder) is None
+    assert inspector.GetShape(occluder).radius() == pytest.approx(params.marker_radius_m)  # 2 x 0.5 x R
+    diagram.ExecuteInitializationEvents(context)
+    dc = cam.detector.GetMyContextFromRoot(context)
+    first = cam.s.Eval(dc).copy()
+    X_WC = camera_pose_at(robot, Q0)
+    statuses = {}
+    for t in (0.05, 0.1, 0.25, 0.35):
+        context.SetTime(t)
+        X_WO = robot.scene_graph.get_query_output_port().Eval(
+            robot.scene_graph.GetMyContextFromRoot(context)
+        ).GetPoseInWorld(occluder)
+        dc.SetDiscreteState(cam.detector.EvalUniquePeriodicDiscreteUpdate(dc))
+        statuses[t] = cam.detector.status_names(cam.status.Eval(dc))
+        if 0.1 <= t < 0.3:
+            np.testing.assert_allclose(X_WO.translation(), 0.5 * (X_WC.translation() + P_WA[1]), atol=1e-12)
+            np.testing.assert_array_equal(cam.valid.Eval(dc), [1.0, 0.0, 1.0, 1.0])
+            np.testing.assert_array_equal(cam.s.Eval(dc)[2:4], first[2:4])  # held
+        else:
+            p_CO = X_WC.inverse() @ X_WO.translation()
+            assert p_CO[2] == pytest.approx(-1.0)  # behind the camera
+    assert statuses == {0.05: ["ok"] * 4, 0.1: ["ok", "missing", "ok", "ok"], 0.25: ["ok", "missing", "ok", "ok"],
+                        0.35: ["ok"] * 4}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "intrinsics, radius_m, marker, status",
+    [
+        (PinholeIntrinsics(focal_length_px=40.0, cx_px=20.0, cy_px=20.0, width_px=40, height_px=40), 0.01, 1,
+         "missing"),  # 40² px image: markers of 0.7 px radius, under min_component_px
+        (SMALL, 0.0008, 1, "missing"),  # 0.8 mm markers: 0.1 px² each
+        (SMALL, 0.06, 1, "ambiguous"),  # 60 mm markers touch each other in the image
+    ],
+)  # fmt: skip
+def test_markers_missing_from_the_first_frame_stop_the_run_naming_the_detector(intrinsics, radius_m, marker, status):
+    _, cam, diagram, context = build_default_scene(
+        intrinsics=intrinsics, params=RenderedCameraParams(marker_radius_m=radius_m)
+    )
+    with pytest.raises(MarkersNotFoundError, match=rf"^FeatureDetector at t = 0.0000 s: marker A{marker} {status} "):
+        diagram.ExecuteInitializationEvents(context)
+
+
+def test_latency_and_faults_reach_the_detector():
+    faults = CameraFaults(drop_probability=0.2, outages_s=((0.5, 0.1),))
+    params = RenderedCameraParams(period_s=0.05, latency_s=0.02, delivery_period_s=0.01, faults=faults, seed=3)
+    _, cam, _, _ = build_default_scene(intrinsics=SMALL, params=params)
+    d = cam.detector
+    assert (d.period_s, d.latency_s, d.faults) == (0.05, 0.02, faults)
+    # Two periodic updates (the camera's frames and the delivery tick): no unique one.
+    assert d.GetUniquePeriodicDiscreteUpdateAttribute() is None
 
 
 def test_kinematic_depth_source_renders_no_depth_image():
@@ -274,32 +324,3 @@ def test_wiring_errors_are_clear():
     AddRenderedFeatureCamera(builder, p_WA=P_WA, **kw)
     with pytest.raises(ValueError, match="already has a source named 'feature_camera'"):
         AddRenderedFeatureCamera(builder, p_WA=P_WA, **kw)
-
-
-def _can_hide_libraries() -> bool:
-    if os.name != "posix" or os.geteuid() != 0 or shutil.which("unshare") is None:
-        return False
-    return subprocess.run(["unshare", "-m", "true"], check=False, capture_output=True).returncode == 0
-
-
-LIBGBM = Path("/usr/lib/x86_64-linux-gnu/libgbm.so.1")
-
-
-@pytest.mark.skipif(not (_can_hide_libraries() and LIBGBM.exists()), reason="needs root, unshare and Debian's libgbm1")
-def test_missing_system_library_gives_one_clear_line_not_a_segfault():
-    """In a private mount namespace libgbm.so.1 (Mesa's EGL needs it) is replaced by an empty file:
-    RenderEngineVtk would segfault; the probe turns that into an error naming the Debian package."""
-    code = (
-        "from drake_vsadmit.station.rendered_camera import check_renderer\n"
-        "try:\n    check_renderer('EGL')\nexcept Exception as e:\n"
-        "    print(type(e).__name__ + ': ' + str(e)); raise SystemExit(3)\n"
-    )
-    script = f'mount --bind /dev/null {LIBGBM} && exec {sys.executable} -c "$0"'
-    out = subprocess.run(
-        ["unshare", "-m", "sh", "-c", script, code], check=False, capture_output=True, text=True, timeout=300
-    )
-    assert out.returncode == 3, out.stdout + out.stderr
-    line = out.stdout.strip()
-    assert "\n" not in line
-    assert line.startswith(RendererUnavailableError.__name__ + ": RenderEngineVtk (EGL) cannot render")
-    assert "libgbm.so.1" in line and "libgbm1" in line and "SIGSEGV" in line

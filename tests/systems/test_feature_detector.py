@@ -10,7 +10,7 @@ from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera, project
 from drake_vsadmit.geometry.markers import ImageSizeError, sphere_image_ellipse
-from drake_vsadmit.systems.feature_detector import FeatureDetector
+from drake_vsadmit.systems.feature_detector import FeatureDetector, MarkersNotFoundError
 from tests.synthetic_images import blank, draw_disc
 
 INTR = PinholeIntrinsics(focal_length_px=300.0, cx_px=160.0, cy_px=120.0, width_px=320, height_px=240)
@@ -170,16 +170,39 @@ def test_invalid_marker_holds_its_last_value_and_is_flagged():
 
 
 def test_never_seen_marker_is_nan_or_initial_s():
+    """A marker missing from a frame that is not the first: NaN until seen (or ``initial_s``); missing from the
+    first frame: the run stops, naming the marker, unless there is an ``initial_s`` to hold."""
     p_C = camera_points()
     images = synthetic_images(p_C, drop=(0,))
     for initial, expected in [(None, [np.nan, np.nan]), (np.arange(8.0), [0.0, 1.0])]:
         det = make(initial_s=initial)
         ctx = det.CreateDefaultContext()
         fix_inputs(det, ctx, *images)
-        det.ExecuteInitializationEvents(ctx)
+        ctx.SetTime(0.1)
+        sample(det, ctx)
         out = outputs(det, ctx)
         np.testing.assert_array_equal(out["s"][:2], expected)
         assert np.isnan(out["Z"][0]) and out["valid"][0] == 0.0
+    det = make(initial_s=np.arange(8.0))
+    ctx = det.CreateDefaultContext()
+    fix_inputs(det, ctx, *images)
+    det.ExecuteInitializationEvents(ctx)
+    np.testing.assert_array_equal(outputs(det, ctx)["s"][:2], [0.0, 1.0])
+
+
+def test_a_marker_missing_from_the_first_frame_stops_the_run_naming_it():
+    det = make()
+    ctx = det.CreateDefaultContext()
+    fix_inputs(det, ctx, *synthetic_images(camera_points(), drop=(2,)))
+    with pytest.raises(MarkersNotFoundError) as info:
+        det.ExecuteInitializationEvents(ctx)
+    message = str(info.value)
+    assert message.startswith("FeatureDetector at t = 0.0000 s: marker A3 missing (expected ")
+    assert "not found in the first frame (320 x 240 px image, markers of radius 0.012 m)" in message
+    assert "A1" not in message and "A4" not in message
+    # The expected area is the sphere's image: pi a b of its ellipse.
+    area = sphere_image_ellipse(camera_points(), R, INTR).area_px2[2]
+    assert f"expected {area:.3g} px²" in message
 
 
 def test_kinematic_depth_needs_no_depth_image():
@@ -189,7 +212,8 @@ def test_kinematic_depth_needs_no_depth_image():
     color, _ = synthetic_images(p_C, drop=(1,))
     det.color_image_input.FixValue(ctx, to_drake(color, np.zeros((1, 1, 1), np.float32))[0])
     det.body_poses_input.FixValue(ctx, AbstractValue.Make([RigidTransform(), RigidTransform(), X_WB]))
-    det.ExecuteInitializationEvents(ctx)  # the depth input is unconnected and never read
+    ctx.SetTime(0.1)
+    sample(det, ctx)  # the depth input is unconnected and never read
     out = outputs(det, ctx)
     np.testing.assert_allclose(out["Z"], p_C[:, 2], rtol=1e-12)  # even for the missing marker
     assert out["valid"].tolist() == [1.0, 0.0, 1.0, 1.0]
@@ -201,7 +225,8 @@ def test_no_depth_under_the_centroid_invalidates_the_marker():
     color, depth = synthetic_images(camera_points())
     depth[...] = np.inf
     fix_inputs(det, ctx, color, depth)
-    det.ExecuteInitializationEvents(ctx)
+    ctx.SetTime(0.1)
+    sample(det, ctx)
     out = outputs(det, ctx)
     assert det.status_names(out["status"]) == ["no_depth"] * 4
     np.testing.assert_array_equal(out["valid"], 0.0)
