@@ -267,7 +267,7 @@ def run_case(
         from drake_vsadmit.analysis import health  # noqa: PLC0415 (pydrake only when running)
         from drake_vsadmit.analysis.metrics import compute_metrics  # noqa: PLC0415
         from drake_vsadmit.running.simulate import run_simulation  # noqa: PLC0415
-        from drake_vsadmit.station.rendered_camera import RendererUnavailableError  # noqa: PLC0415
+        from drake_vsadmit.station.renderer_probe import RendererUnavailableError  # noqa: PLC0415
 
         warnings = health.before_run(config, config.simulation.duration_s)
         try:
