@@ -41,6 +41,7 @@ from drake_vsadmit.config.controller import (
     PVFCConfig,
     SaturationConfig,
 )
+from drake_vsadmit.config.lcm import LcmConfig
 from drake_vsadmit.config.loader import (
     CASES_DIR,
     case_path,
@@ -77,6 +78,7 @@ __all__ = [
     "FaultsConfig",
     "ForceSensorConfig",
     "LTASMCConfig",
+    "LcmConfig",
     "PVFCConfig",
     "RobotConfig",
     "SaturationConfig",

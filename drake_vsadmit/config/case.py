@@ -20,6 +20,7 @@ from drake_vsadmit.config.controller import (
     PVFCConfig,
     SaturationConfig,
 )
+from drake_vsadmit.config.lcm import LcmConfig
 from drake_vsadmit.config.names import CASE_NAME_PATTERN, CONTROLLERS
 from drake_vsadmit.config.reference import AdmittanceConfig, TrajectoryConfig
 
@@ -95,6 +96,8 @@ class Config:
     saturation: SaturationConfig = field(default_factory=SaturationConfig)
     faults: FaultsConfig = field(default_factory=FaultsConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    #: Only for the two LCM processes (vsadmit cell, vsadmit control).
+    lcm: LcmConfig = field(default_factory=LcmConfig)
 
     def validate(self) -> "Config":
         """Raise :class:`ConfigError` naming the first invalid field; return self when all is well."""
@@ -114,6 +117,7 @@ class Config:
         self.saturation.validate(n_joints=n_joints)
         self.faults.validate(n_points=n_points, n_joints=n_joints, rendered_camera=self.camera.mode == "rendered")
         self.simulation.validate()
+        self.lcm.validate()
         return self
 
     def _validate_top_level(self) -> None:

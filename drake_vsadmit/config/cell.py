@@ -30,6 +30,9 @@ class RobotConfig:
     #: Initial joint positions q(0) [rad] (paper Section 5.1) and velocities [rad/s].
     q0_rad: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0, -1.4708, 0.5236])
     v0_rad_per_s: list[float] = field(default_factory=lambda: repeated(0.0, 6))
+    #: The arm's driver adds gravity compensation itself (as drake-iiwa-driver and drake-franka-driver do): the
+    #: controller then sends τ - g(q) of its model and the cell adds g(q) of the arm's (docs/deploy.md).
+    driver_adds_gravity: bool = False
 
     def validate(self) -> None:
         """Raise :class:`ConfigError` naming the first invalid field."""
@@ -43,6 +46,8 @@ class RobotConfig:
             "the arm's joint count)",
         )
         vector("robot.v0_rad_per_s", self.v0_rad_per_s, len(self.q0_rad))
+        require(isinstance(self.driver_adds_gravity, bool), "robot.driver_adds_gravity", self.driver_adds_gravity,
+                "true or false")  # fmt: skip
 
 
 @dataclass

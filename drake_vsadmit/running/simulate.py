@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -97,17 +96,20 @@ def make_simulator(built: BuiltDiagram, config: Config) -> Simulator:
     return simulator
 
 
-def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
-    """Logged signals as arrays of shape (N, dim) with a shared time vector ``t`` (N,); the signals a controller
-    does not have are filled as drake_vsadmit.running.signals.MISSING_FILL says."""
+def timeseries_from_log(
+    sink, rows: dict[str, slice], context, num_positions: int, fill_missing: bool = True
+) -> dict[str, np.ndarray]:
+    """The logged signals of a multiplexed sink (drake_vsadmit.station.diagram.add_log_sink) as arrays of shape
+    (N, dim) with a shared time vector ``t`` (N,); the frame times converted to ages; with ``fill_missing``, the
+    signals a controller does not have filled as drake_vsadmit.running.signals.MISSING_FILL says."""
     out: dict[str, np.ndarray] = {}
-    n = built.robot.plant.num_positions()
-    log = built.log_sink.FindLog(context)
+    log = sink.FindLog(context)
     t = log.sample_times().copy()
-    data = log.data()  # (rows of every signal, N): one multiplexed sink (drake_vsadmit.station.diagram)
-    for key, rows in built.log_rows.items():
-        block = np.ascontiguousarray(data[rows].T)
+    data = log.data()  # (rows of every signal, N)
+    for key, key_rows in rows.items():
+        block = np.ascontiguousarray(data[key_rows].T)
         if key == STATE_LOG:
+            n = num_positions
             out["q"], out["v"] = np.ascontiguousarray(block[:, :n]), np.ascontiguousarray(block[:, n:])
         else:
             out[key] = block[:, 0].copy() if block.shape[1] == 1 else block
@@ -115,55 +117,64 @@ def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
     for key in LOGGED_AS_FRAME_TIME:
         if key in out:
             out[key] = t - out[key]
-    m = out["s"].shape[1]
-    for key, (value, width) in MISSING_FILL.items():
-        out.setdefault(key, np.full((len(t), round(width * m)), value))
+    if fill_missing:
+        m = out["s"].shape[1]
+        for key, (value, width) in MISSING_FILL.items():
+            out.setdefault(key, np.full((len(t), round(width * m)), value))
     return out
+
+
+def collect_timeseries(built: BuiltDiagram, context) -> dict[str, np.ndarray]:
+    """Logged signals of a built diagram (:func:`timeseries_from_log`)."""
+    return timeseries_from_log(built.log_sink, built.log_rows, context, built.robot.plant.num_positions())
+
+
+def forward_kinematics(plant, model_instance, tool_frame, camera_frame, q: np.ndarray) -> tuple[np.ndarray, ...]:
+    """p_tool (N x 3) and X_WC (N x 4 x 4) of the joint positions q (N x n) of ``model_instance`` (None: the
+    plant's only model)."""
+    ctx = plant.CreateDefaultContext()
+    N = len(q)
+    p_tool = np.empty((N, 3))
+    X_WC = np.empty((N, 4, 4))
+    for i, q_i in enumerate(q):
+        if model_instance is None:
+            plant.SetPositions(ctx, q_i)
+        else:
+            plant.SetPositions(ctx, model_instance, q_i)
+        p_tool[i] = tool_frame.CalcPoseInWorld(ctx).translation()
+        X_WC[i] = camera_frame.CalcPoseInWorld(ctx).GetAsMatrix4()
+    return p_tool, X_WC
 
 
 def add_kinematics(built: BuiltDiagram, ts: dict[str, np.ndarray]) -> None:
     """p_tool (N x 3) and X_WC (N x 4 x 4) from the logged q, by forward kinematics of the plant."""
-    plant = built.robot.plant
-    ctx = plant.CreateDefaultContext()
-    N = len(ts["t"])
-    p_tool = np.empty((N, 3))
-    X_WC = np.empty((N, 4, 4))
-    for i, q in enumerate(ts["q"]):
-        plant.SetPositions(ctx, built.robot.arm, q)
-        p_tool[i] = built.robot.tool_tip_frame.CalcPoseInWorld(ctx).translation()
-        X_WC[i] = built.robot.camera_frame.CalcPoseInWorld(ctx).GetAsMatrix4()
-    ts["p_tool"] = p_tool
-    ts["X_WC"] = X_WC
+    robot = built.robot
+    ts["p_tool"], ts["X_WC"] = forward_kinematics(
+        robot.plant, robot.arm, robot.tool_tip_frame, robot.camera_frame, ts["q"]
+    )
 
 
 def run_simulation(
-    config: Config,
-    duration_s: float | None = None,
-    meshcat: Meshcat | None = None,
-    camera_video: bool = False,
-    on_start: Callable[[], None] | None = None,
+    config: Config, duration_s: float | None = None, meshcat: Meshcat | None = None, camera_video: bool = False
 ) -> SimulationResult:
     """Build the diagram for ``config``, simulate ``duration_s`` (default: the configured duration).
 
     ``meshcat``: show the run live there; ``camera_video``: record the rendered camera's frames
-    (``SimulationResult.camera_frames``); ``on_start``: called once the diagram is built and its initial state
-    set, just before the simulation starts (an error building it is raised, and ``on_start`` is not called)."""
+    (``SimulationResult.camera_frames``)."""
     config.validate()
     duration = config.simulation.duration_s if duration_s is None else float(duration_s)
     built = build_diagram(config, meshcat=meshcat, camera_video=camera_video)
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(config.simulation.simulator, simulator)
     _set_initial_state(built, simulator.get_mutable_context(), config)
-    if on_start is not None:
-        on_start()
     failure = None
     start = time.perf_counter()
     try:
         simulator.Initialize()
         simulator.AdvanceTo(duration)
-    except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM as drake_vsadmit.files.process raises it
+    except KeyboardInterrupt:
         t = simulator.get_context().get_time()
-        failure = RunFailure(f"interrupted ({str(e) or 'Ctrl-C'})", t, "user", "KeyboardInterrupt")
+        failure = RunFailure("interrupted (Ctrl-C)", t, "user", "KeyboardInterrupt")
     except Exception as e:  # kept, not hidden: the run's folder says what stopped it, when and where
         t = simulator.get_context().get_time()
         reason = (str(e).strip().splitlines() or [type(e).__name__])[0]

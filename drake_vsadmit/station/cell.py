@@ -34,9 +34,9 @@ from pydrake.systems.framework import DiagramBuilder, InputPort, LeafSystem, Out
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.model.faults import CameraFaults, ForceFaults
-from drake_vsadmit.model.robot import RobotHandles, add_robot_and_surface, intrinsics_of
+from drake_vsadmit.model.robot import ArmModel, RobotHandles, add_robot_and_surface, intrinsics_of
 from drake_vsadmit.station.rendered_camera import AddRenderedFeatureCamera, RenderedCameraParams, RenderedFeatureCamera
-from drake_vsadmit.systems import CameraFeatureSensor, ForceSensor
+from drake_vsadmit.systems import CameraFeatureSensor, ForceSensor, GravityOffset
 
 #: Logged signal (a key of drake_vsadmit.running.signals.SIGNALS) -> (CellSensors attribute, output port).
 CELL_SIGNAL_SOURCES: dict[str, tuple[str, str]] = {
@@ -249,8 +249,12 @@ class Cell:
         return self.sensors.tau_input
 
 
-def AddSimulatedCell(builder: DiagramBuilder, config: Config) -> Cell:
-    """The configuration's arm and surface in a continuous plant, with the camera and the wrist sensor."""
+def AddSimulatedCell(builder: DiagramBuilder, config: Config, driver_gravity: bool = True) -> Cell:
+    """The configuration's arm and surface in a continuous plant, with the camera and the wrist sensor.
+
+    With ``robot.driver_adds_gravity`` (and ``driver_gravity``) the torque input adds g(q) of the arm's URDF
+    to what it receives, as the arm's driver would (a GravityOffset before the actuation); the LCM cell passes
+    False, its TorqueDriver adds it."""
     robot = add_robot_and_surface(builder, config)
     plant = robot.plant
     sensors = AddCellSensors(
@@ -263,4 +267,10 @@ def AddSimulatedCell(builder: DiagramBuilder, config: Config) -> Cell:
         n_W=robot.n_W,
         scene_graph=robot.scene_graph,
     )
+    if config.robot.driver_adds_gravity and driver_gravity:
+        model = ArmModel.from_config(config, inertia_uncertainty=0.0)  # the driver's model: the arm's own
+        offset = builder.AddNamedSystem("driver_gravity", GravityOffset(model=model, sign=1.0))
+        builder.Connect(offset.GetOutputPort("tau"), sensors.tau_input)
+        builder.Connect(sensors.measurements.state, offset.GetInputPort("state"))
+        sensors.tau_input = offset.GetInputPort("tau")
     return Cell(robot=robot, sensors=sensors)

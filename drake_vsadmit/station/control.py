@@ -31,6 +31,7 @@ from drake_vsadmit.station.registry import build_controller
 from drake_vsadmit.systems import (
     AuxiliaryDynamics,
     DesiredTrajectory,
+    GravityOffset,
     TorqueSaturation,
     VisionAdmittanceReference,
 )
@@ -63,6 +64,8 @@ class VisionAdmittanceControl:
     torque_saturation: TorqueSaturation
     #: The controller's own model of the arm (its M̂, J_s, ...), separate from the simulated plant.
     model: ArmModel
+    #: With ``robot.driver_adds_gravity``: τ - g(q) of the model, what the boundary carries.
+    gravity_offset: GravityOffset | None = None
 
     @property
     def systems(self) -> dict[str, LeafSystem]:
@@ -73,6 +76,7 @@ class VisionAdmittanceControl:
             self.auxiliary_dynamics,
             self.controller,
             self.torque_saturation,
+            self.gravity_offset,
         )
         return {s.get_name(): s for s in blocks if s is not None}
 
@@ -86,13 +90,27 @@ class VisionAdmittanceControl:
         return ports
 
     def tau_applied_output_port(self) -> OutputPort:
-        """The saturated (and disturbed) torque: the boundary's ``tau``, for the cell's torque input."""
+        """The boundary's ``tau``, for the cell's torque input: the saturated (and disturbed) torque, less g(q)
+        of the model when the arm's driver adds gravity itself (``robot.driver_adds_gravity``)."""
+        if self.gravity_offset is not None:
+            return self.gravity_offset.GetOutputPort("tau")
         return self.torque_saturation.GetOutputPort("tau_applied")
 
 
 def _add(builder: DiagramBuilder, name: str, system: LeafSystem) -> LeafSystem:
     system.set_name(name)
     return builder.AddSystem(system)
+
+
+def add_desired_trajectory(
+    builder: DiagramBuilder, *, model: ArmModel, config: Config, q0_rad: np.ndarray
+) -> DesiredTrajectory:
+    """The task (eqs. 52-53) with the tool orientation and camera mount of ``model`` at ``q0_rad``; the cell
+    process adds it too, for the metrics of its run folder."""
+    R_WT, X_TC = model.task_geometry(q0_rad)
+    p_WA = np.asarray(config.camera.features_W_m, dtype=float)
+    system = DesiredTrajectory(cfg=config.trajectory, R_WT=R_WT, X_TC=X_TC, p_WA=p_WA, intrinsics=model.intrinsics)
+    return _add(builder, "desired_trajectory", system)
 
 
 def _add_blocks(
@@ -102,12 +120,8 @@ def _add_blocks(
     T = config.control.period_s
     p_WA = np.asarray(config.camera.features_W_m, dtype=float)
     intrinsics = controller_model.intrinsics
+    desired = add_desired_trajectory(builder, model=controller_model, config=config, q0_rad=q0_rad)
     R_WT, X_TC = controller_model.task_geometry(q0_rad)
-    desired = _add(
-        builder,
-        "desired_trajectory",
-        DesiredTrajectory(cfg=config.trajectory, R_WT=R_WT, X_TC=X_TC, p_WA=p_WA, intrinsics=intrinsics),
-    )
     a = config.admittance
     reference = _add(
         builder,
@@ -217,4 +231,9 @@ def AddVisionAdmittanceControl(
     q0 = np.asarray(config.robot.q0_rad if q0_rad is None else q0_rad, dtype=float)
     control = _add_blocks(builder, controller_model=controller_model, config=config, n_W=n_W, q0_rad=q0)
     _connect(builder, control, measurements, config.controller)
+    if config.robot.driver_adds_gravity:
+        offset = _add(builder, "gravity_offset", GravityOffset(model=controller_model, sign=-1.0))
+        builder.Connect(control.torque_saturation.GetOutputPort("tau_applied"), offset.GetInputPort("tau"))
+        builder.Connect(measurements.state, offset.GetInputPort("state"))
+        control.gravity_offset = offset
     return control

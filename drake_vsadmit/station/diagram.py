@@ -58,6 +58,23 @@ def log_ports(cell: CellSensors | None, control: VisionAdmittanceControl | None)
     return {key: ports[key] for key in SIGNAL_SOURCES if key in ports}
 
 
+def add_log_sink(
+    builder: DiagramBuilder, ports: dict[str, OutputPort], period_s: float
+) -> tuple[VectorLogSink, dict[str, slice]]:
+    """One multiplexed sink of ``ports``, sampled every ``period_s``; the rows of each key in its log."""
+    sizes = [port.size() for port in ports.values()]
+    mux = builder.AddSystem(Multiplexer(input_sizes=sizes))
+    mux.set_name("log_signals")
+    rows, start = {}, 0
+    for i, (key, port) in enumerate(ports.items()):
+        builder.Connect(port, mux.get_input_port(i))
+        rows[key] = slice(start, start + sizes[i])
+        start += sizes[i]
+    sink = LogVectorOutput(mux.get_output_port(0), builder, publish_period=period_s)
+    sink.set_name("log")
+    return sink, rows
+
+
 def build_diagram(
     config: Config, log: bool = True, meshcat: Meshcat | None = None, camera_video: bool = False
 ) -> BuiltDiagram:
@@ -80,16 +97,7 @@ def build_diagram(
     sink, rows = None, {}
     if log:
         ports = {STATE_LOG: plant.get_state_output_port(robot.arm), **log_ports(cell.sensors, control)}
-        sizes = [port.size() for port in ports.values()]
-        mux = builder.AddSystem(Multiplexer(input_sizes=sizes))
-        mux.set_name("log_signals")
-        start = 0
-        for i, (key, port) in enumerate(ports.items()):
-            builder.Connect(port, mux.get_input_port(i))
-            rows[key] = slice(start, start + sizes[i])
-            start += sizes[i]
-        sink = LogVectorOutput(mux.get_output_port(0), builder, publish_period=config.control.period_s)
-        sink.set_name("log")
+        sink, rows = add_log_sink(builder, ports, config.control.period_s)
     recorder = AddCameraVideo(builder, cell=cell.sensors, control=control, config=config) if camera_video else None
     if meshcat is not None:
         AddLiveView(builder, meshcat=meshcat, robot=robot, config=config)

@@ -331,6 +331,7 @@ class ControlLcm:
 
     measurements: Measurements
     subscribers: list[LcmSubscriberSystem]
+    status_subscriber: LcmSubscriberSystem
     command_publisher: LcmPublisherSystem
     #: The status receiver's stamp of the newest status [s].
     status_time: OutputPort
@@ -380,6 +381,7 @@ def AddControlLcm(
     return ControlLcm(
         measurements=measurements,
         subscribers=[features, wrench, status],
+        status_subscriber=status,
         command_publisher=publisher,
         status_time=status_rx.GetOutputPort("time_measured"),
         command_sender=sender,

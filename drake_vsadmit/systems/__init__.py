@@ -5,6 +5,7 @@ from drake_vsadmit.systems.auxiliary_dynamics import AuxiliaryDynamics
 from drake_vsadmit.systems.camera_feature_sensor import CameraFeatureSensor
 from drake_vsadmit.systems.desired_trajectory import DesiredTrajectory
 from drake_vsadmit.systems.force_sensor import ForceSensor
+from drake_vsadmit.systems.gravity_offset import GravityOffset
 from drake_vsadmit.systems.ltasmc import LTASMC
 from drake_vsadmit.systems.pvfc import PVFC
 from drake_vsadmit.systems.torque_driver import TorqueDriver
@@ -18,6 +19,7 @@ __all__ = [
     "CameraFeatureSensor",
     "DesiredTrajectory",
     "ForceSensor",
+    "GravityOffset",
     "LTASMC",
     "TorqueDriver",
     "TorqueSaturation",

@@ -8,11 +8,18 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 from drake_vsadmit.model.robot import ArmModel
 
 
+def gravity_torque(model: ArmModel, q: np.ndarray) -> np.ndarray:
+    """g(q) = -τ_g(q) [Nm]: the joint torque that balances gravity at q in ``model``."""
+    model.set_state(q, np.zeros(model.num_joints))
+    return -model.plant.CalcGravityGeneralizedForces(model.context)
+
+
 def command_is_fresh(t_s: float, command_time_s: float, expiry_s: float) -> bool:
     """Whether a command stamped ``command_time_s`` may still be applied at ``t_s``: its age is at most the
     expiry (a command from the future, age < 0, counts as fresh: the controller's clock runs on the cell's
-    status stamps).  No command yet (NaN time) is not fresh."""
-    return bool(t_s - command_time_s <= expiry_s)
+    status stamps).  No command yet (NaN time) is not fresh.  The ages of the tick grid are differences of
+    floats (1.05 - 1.0 > 0.05): 1 ns of tolerance, far below the stamps' whole microseconds."""
+    return bool(t_s - command_time_s <= expiry_s + 1e-9)
 
 
 def hold_torque(g_Nm: np.ndarray, v_rad_per_s: np.ndarray, damping_Nm_s_per_rad: np.ndarray) -> np.ndarray:
@@ -81,8 +88,7 @@ class TorqueDriver(LeafSystem):
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """g(q) = -τ_g(q) [Nm] of the driver's model."""
-        self._model.set_state(q, np.zeros(self._n))
-        return -self._model.plant.CalcGravityGeneralizedForces(self._model.context)
+        return gravity_torque(self._model, q)
 
     def _latch(self, context: Context, discrete_state: DiscreteValues) -> None:
         x = self._state_in.Eval(context)
