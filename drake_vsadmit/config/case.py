@@ -24,6 +24,16 @@ from drake_vsadmit.config.lcm import LcmConfig
 from drake_vsadmit.config.names import CASE_NAME_PATTERN, CONTROLLERS
 from drake_vsadmit.config.reference import AdmittanceConfig, TrajectoryConfig
 
+#: The most control ticks one run logs: each is a row of about 1.1 kB of signals (drake_vsadmit.running.signals),
+#: held twice while the run is collected, so 10**6 rows (1000 s at 1 kHz) is about 2 GB.
+MAX_LOGGED_TICKS = 10**6
+#: The most samples any periodic block (camera, force sensor, admittance) takes in one run: each is a Python
+#: event, about 10 µs, so 10**7 is minutes of events beyond the simulation itself.
+MAX_SAMPLES_PER_RUN = 10**7
+#: The most camera frames in flight (camera.latency_s / camera.sample_period_s): the latency ring holds one row
+#: of about 20 numbers per frame in the discrete state, copied with every context, so 10**5 is about 16 MB a copy.
+MAX_FRAMES_IN_FLIGHT = 10**5
+
 #: Drake's integration schemes without an error estimate: they run fixed-step at max_step_size only.
 FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
 
@@ -118,7 +128,47 @@ class Config:
         self.faults.validate(n_points=n_points, n_joints=n_joints, rendered_camera=self.camera.mode == "rendered")
         self.simulation.validate()
         self.lcm.validate()
+        self._validate_sizes()
         return self
+
+    def _validate_sizes(self) -> None:
+        """What every section allows on its own but together is meaningless or does not fit in memory."""
+        duration = self.simulation.duration_s
+        ticks = duration / self.control.period_s
+        require(
+            ticks <= MAX_LOGGED_TICKS,
+            "simulation.duration_s / control.period_s",
+            float(f"{ticks:.4g}"),
+            f"at most {MAX_LOGGED_TICKS:,} logged control ticks (about 2 GB of signals)",
+        )
+        for name, period in (
+            ("camera.sample_period_s", self.camera.sample_period_s),
+            ("force_sensor.sample_period_s", self.force_sensor.sample_period_s),
+            ("admittance.sample_period_s", self.admittance.sample_period_s),
+            ("control.period_s", self.control.period_s),
+        ):
+            require(
+                duration / period <= MAX_SAMPLES_PER_RUN,
+                name,
+                period,
+                f"at most {MAX_SAMPLES_PER_RUN:,} samples in the run of simulation.duration_s = {duration:g} s "
+                f"(a period >= {duration / MAX_SAMPLES_PER_RUN:.3g} s)",
+            )
+        latency = self.camera.latency_s
+        require(
+            latency < duration,
+            "camera.latency_s",
+            latency,
+            f"less than simulation.duration_s = {duration:g} s (no frame would arrive before the run ends)",
+        )
+        in_flight = latency / self.camera.sample_period_s
+        require(
+            in_flight <= MAX_FRAMES_IN_FLIGHT,
+            "camera.latency_s",
+            latency,
+            f"at most {MAX_FRAMES_IN_FLIGHT:,} frames in flight, camera.latency_s / camera.sample_period_s (about "
+            f"16 MB of state); this is {in_flight:.4g}",
+        )
 
     def _validate_top_level(self) -> None:
         require(self.controller in CONTROLLERS, "controller", self.controller, f"one of {list(CONTROLLERS)}")

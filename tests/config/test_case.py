@@ -128,3 +128,34 @@ def test_top_level_fields_are_refused_in_one_line(field, value, message):
     with pytest.raises(ConfigError) as info:
         c.validate()
     assert str(info.value) == message
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"camera.latency_s": 1e4}, "camera.latency_s = 10000.0; allowed: less than simulation.duration_s = 20 s"),
+        ({"camera.latency_s": 20.0}, "camera.latency_s = 20.0; allowed: less than simulation.duration_s"),
+        ({"camera.latency_s": 150.0, "simulation.duration_s": 200.0},
+         "camera.latency_s = 150.0; allowed: at most 100,000 frames in flight"),  # 150 s at 1 kHz: 1.5e5 frames
+        ({"simulation.duration_s": 1e5}, "simulation.duration_s / control.period_s = 100000000.0; allowed: at most "
+         "1,000,000 logged control ticks"),
+        ({"control.period_s": 1e-9}, "simulation.duration_s / control.period_s = 20000000000.0"),
+        ({"camera.sample_period_s": 1e-9}, "camera.sample_period_s = 1e-09; allowed: at most 10,000,000 samples"),
+        ({"force_sensor.sample_period_s": 1e-7}, "a period >= 2e-06 s"),  # 20 s / 1e7
+        ({"admittance.sample_period_s": 1e-9}, "admittance.sample_period_s = 1e-09"),
+    ],
+)
+def test_sizes_that_cannot_run_are_refused_naming_the_limit(changes, message):
+    from drake_vsadmit.config import replace  # noqa: PLC0415
+
+    with pytest.raises(ConfigError) as e:
+        replace(Config(), **changes)
+    assert message in str(e.value)
+
+
+def test_the_size_limits_leave_the_studies_and_long_runs_alone():
+    from drake_vsadmit.config import replace  # noqa: PLC0415
+
+    replace(Config(), **{"camera.latency_s": 0.066, "camera.sample_period_s": 0.0333333})  # the latency study
+    replace(Config(), **{"simulation.duration_s": 1000.0})  # exactly 10**6 ticks at 1 kHz
+    replace(Config(), **{"camera.latency_s": 100.0, "simulation.duration_s": 200.0})  # exactly 10**5 frames
