@@ -26,9 +26,12 @@ report: $(STAMP)
 studies: $(STAMP)
 	$(BIN)/vsadmit studies --out results/studies --doc docs/studies.md
 
+# The suite, then the regression runs again on the numpy references (the path of an install without a C compiler):
+# both must give the recorded signals.
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q
+	DRAKE_VSADMIT_KERNELS=reference $(BIN)/python -m pytest -q tests/running/test_regression.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

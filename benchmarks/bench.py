@@ -388,8 +388,8 @@ def child_units(_spec: dict) -> dict:
         "vector input Eval (C++ source)": evals,
         "Python output port callback": python_port,
         "body-poses Eval (std::vector<RigidTransform> to Python)": timeit(lambda: poses.Eval(context)),
-        "controller model: plant queries and feature kinematics (ArmModel.evaluate_state)": timeit(
-            lambda: model.evaluate_state(x, s, Z)
+        "controller model: plant queries and feature kinematics (ArmModel.evaluate)": timeit(
+            lambda: model.evaluate(x[: model.num_joints], x[model.num_joints :], s, Z)
         ),
         "AbstractValue.get_value": timeit(value.get_value),
         "plant forward dynamics and reaction forces behind the force sensor's reaction_forces Eval (C++)": dynamics,

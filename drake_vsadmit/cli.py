@@ -1,9 +1,12 @@
 """Command line: ``vsadmit run`` (one case), ``vsadmit paper`` (the main job of ``make run``), ``vsadmit sweep``.
 
-Argument parsing only; everything it runs is a function of the package.  Bad input of any kind (a flag, a
-``--set``, a case file, a run folder) ends in one line on stderr naming the field, the value and what is
-allowed, exit code 2; a run that fails ends in one line, exit code 1, with its partial run folder written;
-``--debug`` shows the Python traceback instead.
+Argument parsing only; everything it runs is a function of the package.  Exit codes, the same in every command
+(:data:`EXIT_CODES`): 0 done; 1 a run failed, its (partial) run folder written with why; 2 bad input or
+environment (a flag, a ``--set``, a case file, a run folder, an output path that is a file, read-only or in use
+by another command), one line on stderr naming the thing, the value and what is allowed, before anything is
+run; 130 interrupted (Ctrl-C or SIGTERM), what was computed kept.  ``--debug`` shows the Python traceback
+instead of the one line.  Every output folder is locked for the command's life (drake_vsadmit.files.lock);
+stdout and stderr that fail (a closed ``| head``) lose no result (drake_vsadmit.files.process).
 """
 
 from __future__ import annotations
@@ -15,7 +18,8 @@ import sys
 from pathlib import Path
 
 from drake_vsadmit.config import CONTROLLERS, ConfigError, resolve_config
-from drake_vsadmit.running.paper_suite import CASE_CONTROLLERS
+from drake_vsadmit.files.lock import FolderError, FolderLock
+from drake_vsadmit.files.process import Terminated, sigterm_as_interrupt, tolerant_std_streams
 
 
 def _changes(args: argparse.Namespace) -> dict[str, object]:
@@ -34,32 +38,40 @@ def _changes(args: argparse.Namespace) -> dict[str, object]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from drake_vsadmit.analysis.metrics import metrics_table  # noqa: PLC0415 (heavy imports only when running)
-    from drake_vsadmit.running.run_folder import prepare_out_dir, run_case  # noqa: PLC0415
+    from drake_vsadmit.running.run_folder import BUILD_SYSTEM, check_out_dir, is_run_folder, run_case  # noqa: PLC0415
 
     config = resolve_config(args.case, _changes(args), args.set or [])
     out = Path(args.out) if args.out else Path("results") / "runs" / f"{config.case}_{config.controller}"
-    prepare_out_dir(out, overwrite=args.overwrite)  # before simulating: a bad --out must not cost the run
     if args.camera_video and config.camera.mode != "rendered":
         raise ConfigError("invalid --camera-video: it records the rendered camera; add --set camera.mode=rendered")
-    meshcat = _start_meshcat() if args.meshcat else None
-    record = run_case(
-        config,
-        out,
-        plot=not args.no_plot,
-        strict=args.strict,
-        overwrite=args.overwrite,
-        meshcat=meshcat,
-        camera_video=args.camera_video,
-    )
-    for w in record.metrics["warnings"]:
-        print(f"vsadmit run: warning ({w['code']}): {w['message']}", file=sys.stderr)
-    if not record.ok:
-        print(f"vsadmit run: the run failed: {record.failure_message}; what it computed is in {out}", file=sys.stderr)
-        return 1
-    if args.replay:
-        from drake_vsadmit.reports.replay import write_replay  # noqa: PLC0415
+    check_out_dir(out, overwrite=args.overwrite)  # the whole command is valid before the folder is touched
+    with FolderLock(out):
+        had_run = is_run_folder(out)
+        meshcat = _start_meshcat() if args.meshcat else None
+        record = run_case(
+            config,
+            out,
+            plot=not args.no_plot,
+            strict=args.strict,
+            overwrite=args.overwrite,
+            meshcat=meshcat,
+            camera_video=args.camera_video,
+        )
+        for w in record.metrics["warnings"]:
+            print(f"vsadmit run: warning ({w['code']}): {w['message']}", file=sys.stderr)
+        if not record.ok:
+            if (record.metrics.get("failure") or {}).get("system") != BUILD_SYSTEM:
+                kept = f"what it computed is in {out}"
+            elif had_run:
+                kept = f"nothing was simulated; the run already in {out} is left as it was"
+            else:
+                kept = f"nothing was simulated; {out}/metrics.json says why"
+            print(f"vsadmit run: the run failed: {record.failure_message}; {kept}", file=sys.stderr)
+            return 1
+        if args.replay:
+            from drake_vsadmit.reports.replay import write_replay  # noqa: PLC0415
 
-        print(f"wrote {write_replay(out, out / 'replay.html')}")
+            print(f"wrote {write_replay(out, out / 'replay.html')}")
     print(metrics_table({out.name: record.metrics}))
     print(f"wrote {out}/metrics.json, timeseries.npz, config.yaml" + ("" if args.no_plot else " and figures"))
     if args.camera_video:
@@ -81,7 +93,7 @@ def _start_meshcat():
 def cmd_compare(args: argparse.Namespace) -> int:
     from drake_vsadmit.files.atomic import write_text_atomic  # noqa: PLC0415
     from drake_vsadmit.reports.results import comparison_table  # noqa: PLC0415
-    from drake_vsadmit.running.paper_suite import RunSpec, group_metrics, run_all  # noqa: PLC0415
+    from drake_vsadmit.running.paper_suite import CASE_CONTROLLERS, RunSpec, group_metrics, run_all  # noqa: PLC0415
 
     case = str(args.case).removeprefix("case")
     if case not in CASE_CONTROLLERS:
@@ -92,14 +104,35 @@ def cmd_compare(args: argparse.Namespace) -> int:
         for c in CASE_CONTROLLERS[case]
     ]
     out = Path(args.out) / f"case{case}"
-    outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot)
-    for o in outcomes:
-        if o.error:
-            print(f"FAILED {o.spec.name}: {o.error}", file=sys.stderr)
-    table = comparison_table(group_metrics(outcomes), f"case{case}", CASE_CONTROLLERS[case])
-    print(table)
-    write_text_atomic(out / "comparison.md", table)
+    _output_folder(Path(args.out), "--out")
+    with FolderLock(_output_folder(out, "--out")):
+        outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot)
+        for o in outcomes:
+            if o.error:
+                print(f"FAILED {o.spec.name}: {o.error}", file=sys.stderr)
+        table = comparison_table(group_metrics(outcomes), f"case{case}", CASE_CONTROLLERS[case])
+        print(table)
+        write_text_atomic(out / "comparison.md", table)
     return 1 if any(o.error for o in outcomes) else 0
+
+
+def _output_folder(path: Path, flag: str) -> Path:
+    """``path`` as an output folder: not a file, created if new, writable; ConfigError naming it otherwise."""
+    from drake_vsadmit.running.run_folder import check_writable  # noqa: PLC0415
+
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"invalid {flag} {str(path)!r}: it is a file; allowed: a folder (new or existing)")
+    return check_writable(path, flag)
+
+
+def _output_file(path: Path, flag: str) -> Path:
+    """``path`` as an output file: not a folder, in a folder that can be written; ConfigError naming it otherwise."""
+    if path.is_dir():
+        raise ConfigError(f"invalid {flag} {str(path)!r}: it is a folder; allowed: a file path")
+    if path.parent.exists() and not path.parent.is_dir():
+        raise ConfigError(f"invalid {flag} {str(path)!r}: {str(path.parent)!r} is a file, not a folder")
+    _output_folder(path.parent, flag)
+    return path
 
 
 def _report_path(args: argparse.Namespace) -> Path:
@@ -117,31 +150,40 @@ def cmd_paper(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     out = Path(args.out)
     runs_file = out / "runs.json"
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"invalid --out {str(out)!r}: it is a file; allowed: a folder (new or existing)")
     command = ("vsadmit paper " + " ".join(sys.argv[2:])) if sys.argv[1:2] == ["paper"] else "vsadmit paper"
     if args.report_only:
         if not runs_file.is_file():
             raise ConfigError(f"--report-only needs {runs_file} from an earlier `vsadmit paper --out {out}`")
         outcomes = load_outcomes(runs_file)
+        if not outcomes:
+            raise ConfigError(f"invalid {str(runs_file)!r}: it lists no runs; run `vsadmit paper --out {out}` again")
         seeds = 1 + max(o.spec.seed for o in outcomes)
         info = _read_run_info(out / "run_info.json")
         command = f"{info['command']}` (report re-rendered from {runs_file} by `vsadmit paper --report-only"
-        report = write_results(outcomes, out, _report_path(args), command, float(info["wall_time_s"]), seeds)
+        report_path = _output_file(_report_path(args), "--report")
+        with FolderLock(_output_folder(out, "--out")):
+            report = write_results(outcomes, out, report_path, command, float(info["wall_time_s"]), seeds)
         print(f"rewrote {report} from {runs_file}")
         return 0
+    _output_folder(out, "--out")
+    report_path = _output_file(_report_path(args), "--report")
     specs = paper_runs(seeds=args.seeds, duration_s=args.duration)
-    print(f"vsadmit paper: {len(specs)} runs on {args.workers or 'all'} worker processes", flush=True)
-    outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot, progress=lambda m: print(m, flush=True))
-    out.mkdir(parents=True, exist_ok=True)
-    save_outcomes(outcomes, runs_file)
-    rows = {o.spec.name: o.metrics for o in outcomes if o.spec.seed == 0 and not o.error}
-    write_text_atomic(
-        out / "metrics.md",
-        "# Metrics of the seed-0 runs of `vsadmit paper`\n\nDefinitions in docs/modelling.md.\n\n"
-        + metrics_table(rows),
-    )
-    wall = time.perf_counter() - start
-    write_json_atomic(out / "run_info.json", {"wall_time_s": wall, "command": command.strip()}, indent=None)
-    report = write_results(outcomes, out, _report_path(args), command.strip(), wall, args.seeds)
+    with FolderLock(_output_folder(out, "--out")):
+        print(f"vsadmit paper: {len(specs)} runs on {args.workers or 'all'} worker processes", flush=True)
+        progress = lambda m: print(m, flush=True)  # noqa: E731
+        outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot, progress=progress)
+        save_outcomes(outcomes, runs_file)
+        rows = {o.spec.name: o.metrics for o in outcomes if o.spec.seed == 0 and not o.error}
+        write_text_atomic(
+            out / "metrics.md",
+            "# Metrics of the seed-0 runs of `vsadmit paper`\n\nDefinitions in docs/modelling.md.\n\n"
+            + metrics_table(rows),
+        )
+        wall = time.perf_counter() - start
+        write_json_atomic(out / "run_info.json", {"wall_time_s": wall, "command": command.strip()}, indent=None)
+        report = write_results(outcomes, out, report_path, command.strip(), wall, args.seeds)
     print(
         f"wrote {report}, {out}/metrics.md, figures in {out}/figures and one folder per run "
         f"({time.perf_counter() - start:.0f} s)"
@@ -161,6 +203,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from drake_vsadmit.reports.replay import write_replay  # noqa: PLC0415
 
     html = Path(args.html) if args.html else Path(args.dir) / "replay.html"
+    if not Path(args.dir).is_dir():
+        raise ConfigError(f"invalid run folder {args.dir!r}: not a run folder of `vsadmit run` (no such folder)")
+    _output_file(html, "--html")
     try:
         path = write_replay(Path(args.dir), html, fps=args.fps)
     except (FileNotFoundError, KeyError) as e:
@@ -176,7 +221,7 @@ def cmd_diagram(args: argparse.Namespace) -> int:
         written = write_diagrams(Path(args.out), dot_only=args.dot_only)
     except GraphvizMissingError as e:
         print(f"vsadmit diagram: {e}", file=sys.stderr)
-        return 3
+        return 2
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
@@ -210,7 +255,7 @@ def cmd_sweep_plot(args: argparse.Namespace) -> int:
     if not written:
         print(f"vsadmit sweep-plot: nothing to plot in {args.dir} (no finished ok run, or no swept field or metric "
               "that varies)", file=sys.stderr)  # fmt: skip
-        return 1
+        return EXIT_BAD_INPUT
     print(f"wrote {len(written)} figures in {written[0].parent}")
     return 0
 
@@ -232,6 +277,11 @@ def cmd_studies(args: argparse.Namespace) -> int:
         raise ConfigError(f"invalid --only {unknown[0]!r}; allowed: {known}")
     start = time.perf_counter()
     out = Path(args.out)
+    _output_file(Path(args.doc), "--doc")
+    if args.doc_only:
+        _has_study_results(out, STUDIES)
+    else:
+        _output_folder(out, "--out")
     runs = [] if args.doc_only else run_studies(out, names=args.only, workers=args.workers)
     if not args.doc_only and (not args.only or "pixels" in args.only):
         record_camera_video(out)
@@ -241,6 +291,17 @@ def cmd_studies(args: argparse.Namespace) -> int:
     failed = sum(r.failed for r in runs)
     print(f"wrote {doc} ({time.perf_counter() - start:.0f} s; {sum(r.runs for r in runs)} runs, {failed} failed)")
     return 0
+
+
+def _has_study_results(out: Path, studies: tuple) -> None:
+    """``studies --doc-only`` must have something to report: at least one study folder with its summary.csv."""
+    if not out.is_dir():
+        raise ConfigError(f"invalid --out {str(out)!r}: no such folder; --doc-only reports the studies run there")
+    if not any((out / spec / "summary.csv").is_file() for study in studies for spec in study.specs):
+        raise ConfigError(
+            f"invalid --out {str(out)!r}: no study there has a summary.csv; --doc-only would report every study "
+            "as not run (run `vsadmit studies` first)"
+        )
 
 
 class _Parser(argparse.ArgumentParser):
@@ -448,31 +509,58 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; its exit code follows EXIT_CODES (README "Exit codes")."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")  # the command line only writes files; notebooks keep their own backend
-    try:
-        args = build_parser().parse_args(argv)
-    except SystemExit as e:  # argparse: --help (0) or a bad flag (2, its one line already printed)
-        return int(e.code or 0)
+    with tolerant_std_streams(), sigterm_as_interrupt():
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as e:  # argparse: --help (0) or a bad flag (2, its one line already printed)
+            return int(e.code or 0)
+        except KeyboardInterrupt:
+            return EXIT_INTERRUPTED
+        return _dispatch(args)
+
+
+#: The one exit-code rule of every command.
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_CODES = {
+    EXIT_OK: "done",
+    EXIT_RUN_FAILED: "a run failed (its folder is kept and says why)",
+    EXIT_BAD_INPUT: "bad input or environment (one line naming the thing); nothing was run",
+    EXIT_INTERRUPTED: "interrupted (Ctrl-C or SIGTERM); what was computed is kept",
+}
+
+
+def _dispatch(args: argparse.Namespace) -> int:
     try:
         return args.func(args)
-    except ConfigError as e:
+    except (ConfigError, FolderError) as e:
         if args.debug:
             raise
         print(f"vsadmit {args.command}: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt as e:
         if args.debug:
             raise
-        print(f"vsadmit {args.command}: interrupted; what was computed is kept", file=sys.stderr)
-        return 130
+        how = "SIGTERM" if isinstance(e, Terminated) else "interrupted"
+        print(f"vsadmit {args.command}: {how}; what was computed is kept", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as e:  # the environment: a read-only or full disk, a path that is not a folder
+        if args.debug:
+            raise
+        if e.filename is None:
+            print(f"vsadmit {args.command}: {type(e).__name__}: {e} (--debug shows the traceback)", file=sys.stderr)
+            return EXIT_RUN_FAILED
+        print(f"vsadmit {args.command}: cannot use {str(e.filename)!r}: {e.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except Exception as e:  # the last net: one line, the traceback with --debug
         if args.debug:
             raise
         first = (str(e).strip().splitlines() or [""])[0]
         print(f"vsadmit {args.command}: {type(e).__name__}: {first} (--debug shows the traceback)", file=sys.stderr)
-        return 1
+        return EXIT_RUN_FAILED
 
 
 if __name__ == "__main__":

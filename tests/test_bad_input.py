@@ -83,6 +83,54 @@ def _argv(*args: str) -> Callable[[Path], list[str]]:
     return lambda tmp: list(args)
 
 
+def _failed_before_logging(tmp: Path) -> list[str]:
+    """A run folder of a run that failed before it logged anything (its diagram could not be built)."""
+    from drake_vsadmit.config import Config  # noqa: PLC0415
+    from drake_vsadmit.running.run_folder import write_run  # noqa: PLC0415
+
+    failure = {"reason": "x: cannot be built", "time_s": 0.0, "system": "build", "kind": "RuntimeError"}
+    write_run(tmp / "failed", Config(), {"status": "failed", "failure": failure, "warnings": []})
+    return ["replay", str(tmp / "failed")]
+
+
+def _failed_without_rows(tmp: Path) -> list[str]:
+    out = _run_folder(tmp)
+    with np.load(out / "timeseries.npz") as data:
+        arrays = {k: data[k][:0] for k in data.files}
+    np.savez_compressed(out / "timeseries.npz", **arrays)
+    return ["replay", str(out)]
+
+
+def _sweep_folder(tmp: Path, summary: str) -> Path:
+    folder = tmp / "sweep"
+    folder.mkdir()
+    (folder / "spec.yaml").write_text("case: 1\ncontrollers: [ltasmc]\ngrid: {admittance.rho: [100, 200]}\n")
+    (folder / "summary.csv").write_text(summary)
+    return folder
+
+
+def _foreign_summary(tmp: Path) -> list[str]:
+    return ["sweep-plot", str(_sweep_folder(tmp, "name,value\na,1\nb,2\n"))]
+
+
+def _figures_a_file(tmp: Path) -> list[str]:
+    summary = "run_id,controller,seed,admittance.rho,status,error,wall_time_s\nab,ltasmc,0,100,ok,,1\n"
+    folder = _sweep_folder(tmp, summary)
+    (folder / "figures").write_text("not a folder")
+    return ["sweep-plot", str(folder)]
+
+
+def _empty_runs_json(tmp: Path) -> list[str]:
+    (tmp / "res").mkdir()
+    (tmp / "res" / "runs.json").write_text("[]")
+    return ["paper", "--out", str(tmp / "res"), "--report-only"]
+
+
+def _studies_without_summaries(tmp: Path) -> list[str]:
+    (tmp / "studies" / "camera_rate").mkdir(parents=True)
+    return ["studies", "--doc-only", "--out", str(tmp / "studies"), "--doc", str(tmp / "studies.md")]
+
+
 #: (name, argv builder, exit code, message fragment)
 CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     # -- flags
@@ -153,6 +201,24 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("replay of a corrupt config", _corrupt_config, 2, "camera.focal_length_px = [1, 2]; allowed: a number"),
     ("report-only without runs", lambda tmp: ["paper", "--out", str(tmp), "--report-only"], 2, "--report-only needs"),
     ("report-only of corrupt runs.json", _corrupt_runs_json, 2, "runs.json': missing or corrupt"),
+    # -- output paths of the other commands, and what they read
+    ("replay of a run that logged nothing", _failed_before_logging, 2, "nothing to replay, it logged no signal"),
+    ("replay of a run with no rows", _failed_without_rows, 2, "nothing to replay, it logged no row"),
+    ("replay --html a folder", lambda tmp: ["replay", str(_run_folder(tmp)), "--html", str(tmp)], 2,
+     "invalid --html"),
+    ("replay of a missing folder", _argv("replay", "nope"), 2, "'nope': not a run folder of `vsadmit run` (no such"),
+    ("compare --out a file", lambda tmp: ["compare", "--case", "1", "--out", _file(tmp, "f", "x")], 2,
+     "it is a file"),
+    ("paper --out a file", lambda tmp: ["paper", "--out", _file(tmp, "f", "x")], 2, "it is a file"),
+    ("paper --report a folder", lambda tmp: ["paper", "--out", str(tmp / "o"), "--report", str(tmp)], 2,
+     "invalid --report"),
+    ("sweep-plot of a foreign summary", _foreign_summary, 2, "has no column 'status'"),
+    ("sweep-plot with figures a file", _figures_a_file, 2, "figures' is a file"),
+    ("report-only of an empty runs.json", _empty_runs_json, 2, "it lists no runs"),
+    ("studies --doc a folder", lambda tmp: ["studies", "--doc-only", "--doc", str(tmp)], 2, "invalid --doc"),
+    ("studies --doc-only of a missing folder", lambda tmp: ["studies", "--doc-only", "--out", str(tmp / "no"),
+     "--doc", str(tmp / "s.md")], 2, "no such folder; --doc-only reports"),  # fmt: skip
+    ("studies --doc-only without summaries", _studies_without_summaries, 2, "no study there has a summary.csv"),
 ]
 
 

@@ -1,5 +1,7 @@
 """A normal (non-editable) install works anywhere: the wheel carries urdf/ and cases/ as package data and the
-compiled kernels (drake_vsadmit.model._kernels, built from _kernels.c by setup.py).
+compiled kernels (drake_vsadmit.model._kernels, built from _kernels.c by setup.py); without a C compiler
+(``CC=false``) the install still succeeds, without them, and runs a case on the numpy references, with the same
+results.
 
 The wheel is built from this checkout's files (copied to a temporary folder, so that the build leaves no
 build/ or egg-info behind), installed into a fresh virtual environment and run from a folder outside the
@@ -17,6 +19,7 @@ import sysconfig
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from drake_vsadmit.config import CASES_DIR, ConfigError, case_path
@@ -35,7 +38,8 @@ def _bin(venv: Path, name: str) -> Path:
 
 def _clean_env() -> dict[str, str]:
     """The environment for the fresh install's processes: nothing that would put the checkout on the path."""
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP")}
+    drop = ("PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "DRAKE_VSADMIT_KERNELS")  # the last: each install's own path
+    env = {k: v for k, v in os.environ.items() if k not in drop}
     env.pop("VIRTUAL_ENV", None)
     env["PYTHONNOUSERSITE"] = "1"
     env["MPLBACKEND"] = "Agg"
@@ -50,11 +54,9 @@ def _run(cmd: list, **kwargs) -> subprocess.CompletedProcess:
     return proc
 
 
-@pytest.fixture(scope="module")
-def wheel(tmp_path_factory) -> Path:
-    tmp = tmp_path_factory.mktemp("wheel")
+def _build_wheel(tmp: Path, env: dict[str, str] | None = None) -> Path:
     src = tmp / "src"
-    src.mkdir()
+    src.mkdir(parents=True)
     for name in SOURCES:
         path = REPO / name
         if path.is_dir():
@@ -63,16 +65,13 @@ def wheel(tmp_path_factory) -> Path:
             shutil.copy2(path, src / name)
     dist = tmp / "dist"
     # This environment's setuptools (the [test] extra) builds it: no download, no build isolation.
-    _run(
-        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-index", "--no-build-isolation", "-w", dist, src]
-    )
+    pip_wheel = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-index", "--no-build-isolation"]
+    _run([*pip_wheel, "-w", dist, src], env=env)
     (built,) = dist.glob("drake_vsadmit-*.whl")
     return built
 
 
-@pytest.fixture(scope="module")
-def fresh_venv(wheel, tmp_path_factory) -> Path:
-    venv = tmp_path_factory.mktemp("venv") / "venv"
+def _install(wheel: Path, venv: Path) -> Path:
     _run([sys.executable, "-m", "venv", "--without-pip", venv])
     python = _bin(venv, "python")
     site = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"]).stdout.strip())
@@ -83,6 +82,29 @@ def fresh_venv(wheel, tmp_path_factory) -> Path:
         env=_clean_env(),
     )
     return venv
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    return _build_wheel(tmp_path_factory.mktemp("wheel"))
+
+
+@pytest.fixture(scope="module")
+def fresh_venv(wheel, tmp_path_factory) -> Path:
+    return _install(wheel, tmp_path_factory.mktemp("venv") / "venv")
+
+
+def _run_case(venv: Path, tmp_path: Path, name: str) -> tuple[dict, subprocess.CompletedProcess]:
+    """``vsadmit run`` of a short Case 1 from a folder outside the checkout: its metrics and the process."""
+    work = tmp_path / f"elsewhere-{name}"
+    work.mkdir()
+    out = tmp_path / f"run-{name}"
+    proc = _run(
+        [_bin(venv, "vsadmit"), "run", "--case", "1", "--duration", "0.2", "--no-plot", "--out", out],
+        cwd=work,
+        env=_clean_env(),
+    )
+    return json.loads((out / "metrics.json").read_text()), proc
 
 
 def test_wheel_holds_the_package_and_its_data(wheel):
@@ -100,16 +122,10 @@ def test_wheel_holds_the_package_and_its_data(wheel):
 
 
 def test_wheel_install_runs_outside_the_checkout(fresh_venv, tmp_path):
-    work = tmp_path / "elsewhere"
-    work.mkdir()
-    out = tmp_path / "run"
-    _run(
-        [_bin(fresh_venv, "vsadmit"), "run", "--case", "1", "--duration", "0.2", "--no-plot", "--out", out],
-        cwd=work,
-        env=_clean_env(),
-    )
-    metrics = json.loads((out / "metrics.json").read_text())
+    metrics, proc = _run_case(fresh_venv, tmp_path, "compiled")
     assert metrics["case"] == "case1"
+    assert "compiled kernels" not in proc.stderr
+    work = tmp_path / "elsewhere-compiled"
 
     where = _run(
         [
@@ -156,3 +172,26 @@ def test_unknown_resources_are_refused_clearly():
         resolve_urdf("nope.urdf")
     with pytest.raises(ConfigError, match="case42"):
         case_path(42)
+
+
+def test_install_without_a_compiler_runs_on_the_references(fresh_venv, tmp_path):
+    """``CC=false pip install .``: the build says the optional extension failed and goes on; the installed package
+    runs a case on the numpy references, says so once, and gives the compiled install's metrics exactly."""
+    wheel = _build_wheel(tmp_path / "wheel", env=os.environ | {"CC": "false"})
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "drake_vsadmit/model/reference_kernels.py" in names
+    assert not [n for n in names if n.endswith(".so")], names
+    venv = _install(wheel, tmp_path / "venv")
+    metrics, proc = _run_case(venv, tmp_path, "reference")
+    notice = [line for line in proc.stderr.splitlines() if "compiled kernels are not built" in line]
+    assert len(notice) == 1 and "numpy references" in notice[0], proc.stderr
+    compiled, _ = _run_case(fresh_venv, tmp_path, "compiled")
+    timing = ("wall_time_s", "realtime_factor")  # how long the runs took, the one thing that may differ
+    assert {k: v for k, v in metrics.items() if k not in timing} == {
+        k: v for k, v in compiled.items() if k not in timing
+    }
+    reference, compiled = (tmp_path / f"run-{name}" / "timeseries.npz" for name in ("reference", "compiled"))
+    with np.load(reference) as a, np.load(compiled) as b:
+        assert a.files == b.files
+        for key in a.files:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)

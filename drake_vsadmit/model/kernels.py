@@ -1,50 +1,100 @@
-"""The per-tick mathematics of the blocks, compiled (C, ``drake_vsadmit/model/_kernels.c``): the same arithmetic as
-the numpy functions, without numpy's per-call overhead on 3- to 8-element arrays.
+"""The per-tick mathematics of the blocks: compiled when the extension was built, the numpy references otherwise.
 
-Each kernel mirrors a numpy function that stays the tested reference (``tests/test_kernels.py`` compares the
-two for exact equality): :mod:`drake_vsadmit.geometry.camera`, :mod:`drake_vsadmit.geometry.trajectory`,
-``ArmModel.evaluate``, the control laws of :mod:`drake_vsadmit.systems.ltasmc` and
-:mod:`drake_vsadmit.systems.pvfc`, the force sensor, the auxiliary dynamics and the saturation.  They perform the
-same floating-point operations in the same order (compiled without fused multiply-adds), and every matrix
-product is the BLAS call (dgemm, dgemv or ddot of ``scipy.linalg.cython_blas``) that numba's ``np.dot`` makes for
-operands of that memory layout, which gives numpy's ``@``'s bits: a simulation gives the same numbers to the
-last bit.  The linear solves are not compiled: the blocks call numpy's own LAPACK gufuncs (:func:`solve`,
-:func:`lstsq`), bitwise what ``np.linalg`` returns.
+The blocks call ``kernels.<name>(...)``; the name is bound, on first use, to one of two implementations with the
+same signatures (outputs written into arrays the caller allocated once):
 
-Kernels write into arrays the caller allocated once (no per-tick allocation, no boxing of results) and check
-their arguments: float64, contiguous, the layout each one names (row-major C, or column-major F as pydrake
-returns Eigen matrices), outputs writable; a mismatch raises TypeError naming the argument.  The extension is
-built when the package is installed (``setup.py``; gcc and numpy's headers): nothing is compiled at run time.
-The kernels were numba functions before (issue 8); C replaced them because numba's runtime (LLVM) added about
-150 MB to every process and 15-50 s of compilation to the first run after an install.
+- ``compiled``: the extension ``drake_vsadmit.model._kernels`` (C, ``_kernels.c``), built by ``pip install .``
+  when a C compiler is there.  No allocation and no numpy dispatch per call; matrix products are the BLAS calls
+  of ``scipy.linalg.cython_blas`` (dgemm, dgemv, ddot) that numpy's ``@`` makes for operands of the same memory
+  layout; compiled without fused multiply-adds.
+- ``reference``: :mod:`drake_vsadmit.model.reference_kernels`, composed of the tested numpy functions
+  (:mod:`drake_vsadmit.geometry.camera`, :mod:`drake_vsadmit.model.laws`, ...).
+
+Both perform the same floating-point operations in the same order, so a simulation gives the same numbers to the
+last bit on either (``tests/model/test_kernels.py`` checks each kernel, ``make test`` the regression runs on
+both); the compiled form is faster (docs/performance.md).  The environment variable ``DRAKE_VSADMIT_KERNELS``
+chooses: ``compiled`` (an error if the extension is not built), ``reference``, or unset / ``auto`` (compiled if
+built, else the references, said once per process on stderr).  The linear solves are numpy's own LAPACK gufuncs
+on either path (:func:`solve`, :func:`lstsq`), bitwise what ``np.linalg`` returns.
 """
 
 from __future__ import annotations
 
+import functools
+import importlib
+import os
+import sys
+from types import ModuleType
+
 import numpy as np
 
-from drake_vsadmit.model._kernels import (  # noqa: F401  (re-exported: the blocks call drake_vsadmit.model.kernels.<name>)
-    LAW_INTEGRAL,
-    LAW_LEAKAGE,
-    LAW_STATIC,
-    adm_advance,
-    admittance_step,
-    all_finite,
-    camera_measure,
-    computed_torque,
-    contact_force,
-    desired_tool_position,
-    feature_kinematics,
-    interaction_matrix,
-    project_with_derivatives,
-    pvfc_vision,
-    reference_features,
-    saturate,
-    saturation_loss,
-    sliding_mode_law,
-    translating_camera_features,
-    update_gain,
-)
+from drake_vsadmit.config import ConfigError
+from drake_vsadmit.model.laws import LAW_INTEGRAL, LAW_LEAKAGE, LAW_STATIC  # noqa: F401  (the codes kernels take)
+
+#: The environment variable that chooses the implementation, and its values.
+KERNELS_ENV = "DRAKE_VSADMIT_KERNELS"
+CHOICES = ("auto", "compiled", "reference")
+#: What both implementations define (tests/model/test_kernels.py checks that they do).
+KERNEL_NAMES = (
+    "adm_advance", "admittance_step", "all_finite", "camera_measure", "computed_torque", "contact_force",
+    "desired_tool_position", "feature_kinematics", "interaction_matrix", "project_with_derivatives", "pvfc_vision",
+    "reference_features", "saturate", "saturation_loss", "sliding_mode_law", "translating_camera_features",
+    "update_gain",
+)  # fmt: skip
+_MODULES = {"compiled": "drake_vsadmit.model._kernels", "reference": "drake_vsadmit.model.reference_kernels"}
+
+
+def implementation(name: str) -> ModuleType:
+    """The module of one implementation, ``compiled`` or ``reference`` (ConfigError if the compiled one is not
+    built), whatever the environment chooses: for tests and benchmarks that compare the two."""
+    if name != "compiled":
+        return importlib.import_module(_MODULES[name])
+    try:
+        return importlib.import_module(_MODULES[name])
+    except ImportError as e:
+        raise ConfigError(
+            f"{KERNELS_ENV}=compiled, but the compiled kernels are not built ({e}); reinstall with a C compiler "
+            f"(pip install .) or choose {KERNELS_ENV}=reference"
+        ) from None
+
+
+@functools.cache
+def _choose() -> ModuleType:
+    """The implementation the environment asks for (read here only, once), bound to this module's names."""
+    choice = os.environ.get(KERNELS_ENV, "").strip().lower() or "auto"
+    if choice not in CHOICES:
+        raise ConfigError(f"invalid {KERNELS_ENV}={choice!r}; allowed: {', '.join(CHOICES)}")
+    if choice == "auto":
+        try:
+            module = importlib.import_module(_MODULES["compiled"])
+        except ImportError as e:
+            print(
+                f"drake_vsadmit: the compiled kernels are not built ({e}); running on the numpy references (the "
+                f"same results, slower). For the compiled form reinstall with a C compiler (pip install .); "
+                f"{KERNELS_ENV}=reference says this is meant.",
+                file=sys.stderr,
+            )
+            module = implementation("reference")
+    else:
+        module = implementation(choice)
+    globals().update({name: getattr(module, name) for name in KERNEL_NAMES})
+    return module
+
+
+def backend() -> str:
+    """``compiled`` or ``reference``: the implementation this process runs on."""
+    return "compiled" if _choose().__name__ == _MODULES["compiled"] else "reference"
+
+
+def __getattr__(name: str):
+    if name in KERNEL_NAMES:
+        return getattr(_choose(), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(KERNEL_NAMES))
+
 
 try:  # numpy's own LAPACK gufuncs: what np.linalg.solve / lstsq call, without their Python-side checks
     from numpy.linalg import _umath_linalg as _lapack
@@ -64,7 +114,7 @@ def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     if _lapack is None:
         return np.linalg.solve(A, b)
     x = (_lapack.solve1 if b.ndim == 1 else _lapack.solve)(A, b, signature="dd->d")
-    if not all_finite(x.reshape(-1)):
+    if not _choose().all_finite(x.reshape(-1)):
         return np.linalg.solve(A, b)
     return x
 
@@ -75,6 +125,6 @@ def lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.linalg.lstsq(A, b, rcond=None)[0]
     rcond = np.finfo(np.float64).eps * max(A.shape)
     x = _lapack.lstsq(A, b[:, None], rcond, signature="ddd->ddid")[0]
-    if not all_finite(x.reshape(-1)):
+    if not _choose().all_finite(x.reshape(-1)):
         return np.linalg.lstsq(A, b, rcond=None)[0]
     return x[:, 0]

@@ -29,11 +29,6 @@ from drake_vsadmit.config import Config, ConfigError, RobotConfig, SurfaceConfig
 from drake_vsadmit.files import resources
 from drake_vsadmit.geometry.camera import (
     PinholeIntrinsics,
-    back_project,
-    interaction_matrix,
-    point_acceleration_in_camera,
-    point_velocity_in_camera,
-    project_with_derivatives,
 )
 
 #: The shipped URDF folder (the repository's ``urdf/``; in a wheel install, its package data).
@@ -291,8 +286,7 @@ class ArmModel:
         self._zero3 = np.zeros(3)
         self._world = plant.world_frame()
         self._focal = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
-        self._buffers: dict[int, FeatureDynamics] = {}  # per feature count: what evaluate_state overwrites
-        self._J_C = np.empty((6, self.num_joints), order="F")  # the layout of camera_jacobian()'s vstack
+        self._J_C = np.empty((6, self.num_joints), order="F")  # feature_kinematics' scratch (column-major)
         # The compiled kernels: imported by the model that uses them, not by every user of this module (the plant
         # builders, the floor of benchmarks/bench.py, which runs no code of ours).
         from drake_vsadmit.model import kernels  # noqa: PLC0415
@@ -354,74 +348,33 @@ class ArmModel:
         return np.vstack((J[3:], J[:3]))
 
     def evaluate(self, q: np.ndarray, v: np.ndarray, s: np.ndarray, Z: np.ndarray) -> FeatureDynamics:
-        """Dynamics and feature kinematics at (q, v) with measured features s (px) and depths Z (m).
+        """Dynamics and feature kinematics at (q, v) with measured features s (px) and depths Z (m), in new arrays.
 
         J_s = L_s(s, Z) J_C(q) (eq. 7); J̇_s q̇ comes from the camera's bias acceleration (q̈ = 0) pushed
-        through the second derivative of the projection, with the points reconstructed from (s, Z).  The
-        compiled path (:meth:`evaluate_state`), returned in arrays of its own; :meth:`evaluate_reference` is the
-        same in numpy.
+        through the second derivative of the projection, with the points reconstructed from (s, Z)
+        (``kernels.feature_kinematics``).
         """
         x = np.concatenate((np.asarray(q, dtype=float), np.asarray(v, dtype=float)))
-        fd = self.evaluate_state(x, np.ascontiguousarray(s, dtype=float), np.ascontiguousarray(Z, dtype=float))
-        return FeatureDynamics(
-            M=fd.M, Cv=fd.Cv, tau_g=fd.tau_g, J_s=fd.J_s.copy(), Jdot_s_v=fd.Jdot_s_v.copy(), J_tip=fd.J_tip,
-            s_dot=fd.s_dot.copy(),
-        )  # fmt: skip
-
-    def evaluate_state(self, x: np.ndarray, s: np.ndarray, Z: np.ndarray) -> FeatureDynamics:
-        """:meth:`evaluate` at the state x = [q; v] (float arrays, as input ports give them): the controllers'
-        per-tick path.  J_s, J̇_s q̇ and ṡ are written into arrays that the next call overwrites; M, C q̇, g and
-        J_tip are Drake's new arrays."""
         # Drake aborts (SystemExit) on non-finite positions; raise an ordinary error that says what was wrong.
         if not self._all_finite(x):
             n = self.num_joints
             raise RuntimeError(f"ArmModel: non-finite joint state q = {x[:n]}, v = {x[n:]}")
+        s, Z = np.ascontiguousarray(s, dtype=float), np.ascontiguousarray(Z, dtype=float)
         plant, ctx, W, C = self.plant, self.context, self._world, self.camera_frame
         plant.SetPositionsAndVelocities(ctx, x)
-        fd = self._buffers.get(len(s))
-        if fd is None:
-            m, n = len(s), self.num_joints
-            fd = FeatureDynamics(
-                M=np.empty((n, n)), Cv=np.empty(n), tau_g=np.empty(n), J_s=np.empty((m, n)), Jdot_s_v=np.empty(m),
-                J_tip=np.empty((3, n)), s_dot=np.empty(m),
-            )  # fmt: skip
-            self._buffers[m] = fd
+        m, n = len(s), self.num_joints
+        J_s, s_dot, Jdot_s_v = np.empty((m, n)), np.empty(m), np.empty(m)
         kV = JacobianWrtVariable.kV
         J_WC = plant.CalcJacobianSpatialVelocity(ctx, kV, C, self._zero3, W, C)
         A = plant.CalcBiasSpatialAcceleration(ctx, kV, C, self._zero3, W, C).get_coeffs()
-        self._feature_kinematics(J_WC, x[self.num_joints :], s, Z, A, *self._focal, self._J_C, fd.J_s, fd.s_dot,
-                                 fd.Jdot_s_v)  # fmt: skip
-        fd.J_tip = plant.CalcJacobianTranslationalVelocity(ctx, kV, self.contact_frame, self._zero3, W, W)
-        fd.M = self.mass_matrix()
-        fd.Cv = plant.CalcBiasTerm(ctx)
-        fd.tau_g = plant.CalcGravityGeneralizedForces(ctx)
-        return fd
-
-    def evaluate_reference(self, q: np.ndarray, v: np.ndarray, s: np.ndarray, Z: np.ndarray) -> FeatureDynamics:
-        """:meth:`evaluate` composed of the numpy functions of drake_vsadmit.geometry.camera: the reference the
-        compiled path is tested against (tests/test_kernels.py)."""
-        self.set_state(q, v)
-        plant, ctx, W, C = self.plant, self.context, self.plant.world_frame(), self.camera_frame
-        J_C = self.camera_jacobian()
-        L = interaction_matrix(s, Z, self.intrinsics)
-        J_s = L @ J_C
-        V = J_C @ v
-        v_C, w_C = V[:3], V[3:]
-        A = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, C, self._zero3, W, C)
-        p = back_project(s, Z, self.intrinsics)
-        pdot = point_velocity_in_camera(p, v_C, w_C)
-        pddot = point_acceleration_in_camera(p, pdot, v_C, w_C, A.translational(), A.rotational())
-        _, s_dot, Jdot_s_v = project_with_derivatives(p, pdot, pddot, self.intrinsics)
-        J_tip = plant.CalcJacobianTranslationalVelocity(
-            ctx, JacobianWrtVariable.kV, self.contact_frame, self._zero3, W, W
-        )
+        self._feature_kinematics(J_WC, x[n:], s, Z, A, *self._focal, self._J_C, J_s, s_dot, Jdot_s_v)
         return FeatureDynamics(
             M=self.mass_matrix(),
             Cv=plant.CalcBiasTerm(ctx),
             tau_g=plant.CalcGravityGeneralizedForces(ctx),
             J_s=J_s,
             Jdot_s_v=Jdot_s_v,
-            J_tip=J_tip,
+            J_tip=plant.CalcJacobianTranslationalVelocity(ctx, kV, self.contact_frame, self._zero3, W, W),
             s_dot=s_dot,
         )
 

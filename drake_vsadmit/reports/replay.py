@@ -47,9 +47,17 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_vsadmit.config import ConfigError
 from drake_vsadmit.geometry.camera import frustum_segments
 from drake_vsadmit.model.robot import add_robot_and_surface
-from drake_vsadmit.running.run_folder import TIMESERIES_FILE, load_config_of, load_timeseries
+from drake_vsadmit.running.run_folder import (
+    METRICS_FILE,
+    TIMESERIES_FILE,
+    RunRecord,
+    load_config_of,
+    load_metrics,
+    load_timeseries,
+)
 
 __all__ = ["frame_indices", "frustum_segments", "recording_times", "write_replay"]
 
@@ -174,10 +182,16 @@ def write_replay(run_dir: Path, html_path: Path, fps: float = 30.0, meshcat: Mes
     if not fps > 0:
         raise ValueError(f"fps must be > 0, got {fps}")
     config = load_config_of(run_dir)
+    if not (run_dir / TIMESERIES_FILE).is_file() and (run_dir / METRICS_FILE).is_file():
+        why = RunRecord(config, load_metrics(run_dir), {}).failure_message or f"no {TIMESERIES_FILE} was saved"
+        raise ConfigError(f"invalid run folder {str(run_dir)!r}: nothing to replay, it logged no signal ({why})")
     ts = load_timeseries(run_dir)
     missing = [k for k in ("t", "q", "p_tool", "p_d", "X_WC") if k not in ts]
     if missing:
         raise KeyError(f"{run_dir / TIMESERIES_FILE} lacks {missing}")
+    if len(ts["t"]) == 0:
+        why = RunRecord(config, load_metrics(run_dir), {}).failure_message if (run_dir / METRICS_FILE).is_file() else ""
+        raise ConfigError(f"invalid run folder {str(run_dir)!r}: nothing to replay, it logged no row ({why})")
 
     own_meshcat = meshcat is None
     if own_meshcat:

@@ -22,9 +22,10 @@ from matplotlib.figure import Figure
 
 from drake_vsadmit.analysis.metrics import METRICS
 from drake_vsadmit.analysis.statistics import summarize
+from drake_vsadmit.config import ConfigError
 from drake_vsadmit.files.atomic import write_atomic
 from drake_vsadmit.running.run_folder import STATUS_OK
-from drake_vsadmit.running.sweep import FIGURES_DIR, load_summary
+from drake_vsadmit.running.sweep import FIGURES_DIR, SPEC_FILE, SUMMARY_FILE, load_summary
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:gray")
 #: Panels per row of a vs_<field> figure.
@@ -121,13 +122,22 @@ def write_sweep_figures(out_dir: Path | str) -> list[Path]:
     """Write the figures of a sweep folder into DIR/figures (module docstring); returns the files written."""
     out_dir = Path(out_dir)
     spec, all_rows = load_summary(out_dir)
+    needed = ["status", "controller", *spec.swept_fields]
+    missing = [c for c in needed if all_rows and c not in all_rows[0]]
+    if missing:
+        raise ConfigError(
+            f"invalid sweep folder {str(out_dir)!r}: its {SUMMARY_FILE} has no column {missing[0]!r}; allowed: the "
+            f"{SUMMARY_FILE} that `vsadmit sweep` wrote for its {SPEC_FILE}"
+        )
+    figures = out_dir / FIGURES_DIR
+    if figures.exists() and not figures.is_dir():
+        raise ConfigError(f"invalid sweep folder {str(out_dir)!r}: {str(figures)!r} is a file; allowed: a folder")
     rows = [r for r in all_rows if r["status"] == STATUS_OK]
     metrics = plotted_metrics(rows)
     fields = spec.swept_fields
     if not rows or not metrics or not fields:
         return []
     controllers = [c for c in spec.controllers if any(r["controller"] == c for r in rows)]
-    figures = out_dir / FIGURES_DIR
     written = []
     n_rows = math.ceil(len(metrics) / PANEL_COLUMNS)
     for field in fields:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass
@@ -31,6 +30,8 @@ import numpy as np
 
 from drake_vsadmit.config import Config, ConfigError, dump_config, load_config
 from drake_vsadmit.files.atomic import savez_atomic, write_json_atomic, write_text_atomic
+from drake_vsadmit.files.lock import LOCK_FILE
+from drake_vsadmit.files.process import Terminated
 from drake_vsadmit.running.signals import TIMESERIES_KEYS
 
 CONFIG_FILE = "config.yaml"
@@ -68,39 +69,86 @@ class RunRecord:
 #: ``metrics.json["status"]``: the run reached its end (and, with ``--strict``, raised no warning) or not.
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
-#: Files whose presence makes a folder a run folder (what ``--overwrite`` may clear).
-RUN_FOLDER_MARKERS = (CONFIG_FILE, METRICS_FILE, TIMESERIES_FILE)
+#: ``failure["system"]`` of a run whose diagram could not be built (nothing was simulated).
+BUILD_SYSTEM = "build"
+#: Our own mark on every run folder (written first): what ``--overwrite`` needs to see before it removes anything.
+RUN_MARKER_FILE = ".vsadmit-run"
+RUN_MARKER = {"format": "drake_vsadmit run folder", "version": 1}
+#: Figures of drake_vsadmit.analysis.plots.write_case_figures.
+FIGURE_FILES = (
+    "fig4_image_errors_torques.png", "fig5_force.png", "image_plane.png", "position_errors.png",
+    "joint_torques.png", "force.png", "adaptive_gains.png", "auxiliary_state.png",
+)  # fmt: skip
+#: Every file a run folder of ours may hold: all that ``--overwrite`` removes (anything else in it is kept).
+RUN_FOLDER_FILES = (
+    RUN_MARKER_FILE, CONFIG_FILE, METRICS_FILE, TIMESERIES_FILE, STABILITY_FILE, REPLAY_FILE, CAMERA_VIDEO_FILE,
+    *FIGURE_FILES,
+)  # fmt: skip
+#: Hidden files of ours that do not make a folder non-empty (the folder lock).
+_IGNORED_FILES = (LOCK_FILE,)
 
 
-def prepare_out_dir(out_dir: Path, overwrite: bool = False) -> Path:
-    """Check an output folder before anything is simulated: a folder (or a new path) that is writable and empty.
+def is_run_folder(folder: Path) -> bool:
+    """Whether ``folder`` is a run folder of ours: it holds our marker file, or (a folder written before the
+    marker existed) both config.yaml and a metrics.json whose ``status`` is ours."""
+    folder = Path(folder)
+    if (folder / RUN_MARKER_FILE).is_file():
+        return True
+    try:
+        status = json.loads((folder / METRICS_FILE).read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return False
+    return status in (STATUS_OK, STATUS_FAILED) and (folder / CONFIG_FILE).is_file()
 
-    An existing non-empty folder is refused unless ``overwrite``, which clears it first, and only if it is a run
-    folder (it holds config.yaml, metrics.json or timeseries.npz): ``--overwrite`` never empties another folder.
-    """
+
+def _contents(folder: Path) -> list[Path]:
+    return [p for p in folder.iterdir() if p.name not in _IGNORED_FILES] if folder.is_dir() else []
+
+
+def check_out_dir(out_dir: Path, overwrite: bool = False) -> Path:
+    """Check an output folder before anything is simulated, touching nothing: a new path, an empty folder, or
+    (with ``overwrite``) a run folder of ours (:func:`is_run_folder`); raise ConfigError naming it otherwise."""
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(f"invalid --out {str(out_dir)!r}: it is a file; allowed: a folder (new or empty)")
-    if out_dir.is_dir() and any(out_dir.iterdir()):
+    if _contents(out_dir):
         if not overwrite:
             raise ConfigError(
                 f"invalid --out {str(out_dir)!r}: the folder is not empty; allowed: a new or empty folder, or "
                 "--overwrite to replace the run in it"
             )
-        if not any((out_dir / name).exists() for name in RUN_FOLDER_MARKERS):
+        if not is_run_folder(out_dir):
             raise ConfigError(
-                f"invalid --out {str(out_dir)!r}: --overwrite clears only a run folder (with {CONFIG_FILE} or "
-                f"{METRICS_FILE}), and this one is not"
+                f"invalid --out {str(out_dir)!r}: --overwrite clears only a run folder (one written by vsadmit, "
+                f"with its {RUN_MARKER_FILE}), and this one is not"
             )
-        for child in out_dir.iterdir():
-            shutil.rmtree(child) if child.is_dir() and not child.is_symlink() else child.unlink()
+    return out_dir
+
+
+def check_writable(out_dir: Path, flag: str = "--out") -> Path:
+    """Create ``out_dir`` if needed and prove that a file can be written in it; ConfigError naming it if not."""
+    out_dir = Path(out_dir)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".write-test.", delete=True)
         probe.close()
     except OSError as e:
-        raise ConfigError(f"invalid --out {str(out_dir)!r}: cannot write there ({e.strerror})") from None
+        raise ConfigError(f"invalid {flag} {str(out_dir)!r}: cannot write there ({e.strerror})") from None
     return out_dir
+
+
+def clear_run_folder(out_dir: Path) -> None:
+    """Remove what a run folder of ours holds (RUN_FOLDER_FILES and our temporary files); keep the rest."""
+    for child in _contents(Path(out_dir)):
+        ours = child.name in RUN_FOLDER_FILES or (child.name.startswith(".") and child.name.endswith(".tmp"))
+        if ours and (child.is_file() or child.is_symlink()):
+            child.unlink()
+
+
+def prepare_out_dir(out_dir: Path, overwrite: bool = False) -> Path:
+    """:func:`check_out_dir` then :func:`check_writable`; with ``overwrite``, the run in it is removed only later,
+    when the new run starts (:func:`run_case`)."""
+    return check_writable(check_out_dir(out_dir, overwrite))
 
 
 def write_run(
@@ -113,6 +161,8 @@ def write_run(
     """Write a run folder: config.yaml, metrics.json, and timeseries.npz / stability.json when given."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    # The marker first: a folder with any file of a run in it is recognisably ours.
+    write_json_atomic(out_dir / RUN_MARKER_FILE, RUN_MARKER)
     write_text_atomic(out_dir / CONFIG_FILE, dump_config(config))
     if timeseries is not None:
         savez_atomic(out_dir / TIMESERIES_FILE, {k: timeseries[k] for k in TIMESERIES_KEYS})
@@ -161,6 +211,27 @@ def _require(run_dir: Path, name: str) -> Path:
     return path
 
 
+def _unfinished(
+    config: Config, out_dir: Path | None, error: BaseException, warnings: list[dict], built: bool
+) -> RunRecord:
+    """The record of a run stopped outside its simulation (its diagram could not be built, Ctrl-C while building),
+    written to ``out_dir`` unless a run of ours is there."""
+    reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
+    if isinstance(error, KeyboardInterrupt):
+        reason, system = f"interrupted ({reason or 'Ctrl-C'}) before the simulation started", "user"
+    else:
+        system = "simulator" if built else BUILD_SYSTEM
+    metrics: dict[str, object] = {
+        "status": STATUS_FAILED,
+        "failure": {"reason": reason, "time_s": 0.0, "system": system, "kind": type(error).__name__},
+        "case": config.case, "controller": config.controller, "seed": config.seed, "rho": config.admittance.rho,
+        "warnings": warnings,
+    }  # fmt: skip
+    if out_dir is not None and not is_run_folder(out_dir):
+        write_run(out_dir, config, metrics)
+    return RunRecord(config=config, metrics=metrics, timeseries={})
+
+
 def run_case(
     config: Config,
     out_dir: Path | None = None,
@@ -173,21 +244,43 @@ def run_case(
 ) -> RunRecord:
     """Simulate ``config`` and, into ``out_dir`` (unless None), write its run folder and figures.
 
-    The folder is checked before simulating (:func:`prepare_out_dir`).  A run that stops early (an error in a
-    block, a feature leaving the image, Ctrl-C) still writes its time series up to that moment and a
-    metrics.json with ``"status": "failed"`` and the reason, time and block; a completed run whose health
+    The folder is checked before simulating (:func:`prepare_out_dir`); with ``overwrite``, the run in it is
+    removed (:func:`clear_run_folder`) only once the new diagram is built.  A diagram that cannot be built is a
+    failed run (``failure["system"]`` "build"), written only where it replaces no run.  A run that stops early (an
+    error in a block, a feature leaving the image, Ctrl-C or SIGTERM) still writes its time series up to that
+    moment and a metrics.json with ``"status": "failed"`` and the reason, time and block; a completed run whose health
     monitor (:mod:`drake_vsadmit.analysis.health`) warns is ``"ok"`` with its ``"warnings"``, or ``"failed"`` with
     ``strict``.  Ctrl-C is re-raised after the folder is written.  ``meshcat``: a ``pydrake.geometry.Meshcat``
     to show the run in live; ``camera_video``: write the rendered camera's frames to CAMERA_VIDEO_FILE.
     """
-    from drake_vsadmit.analysis import health  # noqa: PLC0415 (pydrake only when running)
-    from drake_vsadmit.analysis.metrics import compute_metrics  # noqa: PLC0415
-    from drake_vsadmit.running.simulate import run_simulation  # noqa: PLC0415
-
     if out_dir is not None:
         out_dir = prepare_out_dir(Path(out_dir), overwrite=overwrite)
-    warnings = health.before_run(config, config.simulation.duration_s)
-    result = run_simulation(config, meshcat=meshcat, camera_video=camera_video)
+    started = []
+
+    def start() -> None:  # the new run is built: only now may the old one go
+        if out_dir is not None and overwrite:
+            clear_run_folder(out_dir)
+        started.append(True)
+
+    warnings = []
+    try:
+        from drake_vsadmit.analysis import health  # noqa: PLC0415 (pydrake only when running)
+        from drake_vsadmit.analysis.metrics import compute_metrics  # noqa: PLC0415
+        from drake_vsadmit.running.simulate import run_simulation  # noqa: PLC0415
+        from drake_vsadmit.station.renderer_probe import RendererUnavailableError  # noqa: PLC0415
+
+        warnings = health.before_run(config, config.simulation.duration_s)
+        try:
+            result = run_simulation(config, meshcat=meshcat, camera_video=camera_video, on_start=start)
+        except RendererUnavailableError as e:  # the machine, not the run: bad environment
+            raise ConfigError(str(e)) from None
+    except ConfigError:
+        raise
+    except (Exception, KeyboardInterrupt) as e:  # not built (or not collected): an earlier run left as it was
+        record = _unfinished(config, out_dir, e, [w.to_dict() for w in warnings], built=bool(started))
+        if isinstance(e, KeyboardInterrupt):
+            raise
+        return record
     ts = result.timeseries
     metrics: dict[str, object] = {"status": STATUS_OK}
     if len(ts["t"]):
@@ -219,5 +312,5 @@ def run_case(
 
             write_case_figures(ts, config, out_dir, tag=tag)
     if result.failure is not None and result.failure.interrupted:
-        raise KeyboardInterrupt
+        raise Terminated if "SIGTERM" in result.failure.reason else KeyboardInterrupt
     return record

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -155,26 +156,33 @@ def add_kinematics(built: BuiltDiagram, ts: dict[str, np.ndarray]) -> None:
 
 
 def run_simulation(
-    config: Config, duration_s: float | None = None, meshcat: Meshcat | None = None, camera_video: bool = False
+    config: Config,
+    duration_s: float | None = None,
+    meshcat: Meshcat | None = None,
+    camera_video: bool = False,
+    on_start: Callable[[], None] | None = None,
 ) -> SimulationResult:
     """Build the diagram for ``config``, simulate ``duration_s`` (default: the configured duration).
 
     ``meshcat``: show the run live there; ``camera_video``: record the rendered camera's frames
-    (``SimulationResult.camera_frames``)."""
+    (``SimulationResult.camera_frames``); ``on_start``: called once the diagram is built and its initial state
+    set, just before the simulation starts (an error building it is raised, and ``on_start`` is not called)."""
     config.validate()
     duration = config.simulation.duration_s if duration_s is None else float(duration_s)
     built = build_diagram(config, meshcat=meshcat, camera_video=camera_video)
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(config.simulation.simulator, simulator)
     _set_initial_state(built, simulator.get_mutable_context(), config)
+    if on_start is not None:
+        on_start()
     failure = None
     start = time.perf_counter()
     try:
         simulator.Initialize()
         simulator.AdvanceTo(duration)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM as drake_vsadmit.files.process raises it
         t = simulator.get_context().get_time()
-        failure = RunFailure("interrupted (Ctrl-C)", t, "user", "KeyboardInterrupt")
+        failure = RunFailure(f"interrupted ({str(e) or 'Ctrl-C'})", t, "user", "KeyboardInterrupt")
     except Exception as e:  # kept, not hidden: the run's folder says what stopped it, when and where
         t = simulator.get_context().get_time()
         reason = (str(e).strip().splitlines() or [type(e).__name__])[0]

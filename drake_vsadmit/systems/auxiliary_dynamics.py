@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem, ValueProducer
 
 from drake_vsadmit.model import kernels
+from drake_vsadmit.model.laws import ADM_LAYOUT, feature_acceleration_loss
 
 
 def adm_transition(h1: np.ndarray, h2: np.ndarray, period_s: float) -> tuple[np.ndarray, ...]:
@@ -77,7 +78,8 @@ class AuxiliaryDynamics(LeafSystem):
         self._m, self._n = m, int(num_joints)
         self._a1, self._c12, self._g1, self._a2, self._g2 = adm_transition(self._h1, self._h2, period_s)
         # advanced_state and ξ̇′₁, compiled, with the transition's coefficients packed once.
-        self._T = np.ascontiguousarray([self._a1, self._c12, self._g1, self._a2, self._g2, -self._h1])
+        self._T = ADM_LAYOUT.stack(a1=self._a1, c12=self._c12, g1=self._g1, a2=self._a2, g2=self._g2,
+                                   minus_h1=-self._h1)  # fmt: skip
         self._delta_tau_port = self.DeclareVectorInputPort("delta_tau", self._n)
         self._map_port = self.DeclareVectorInputPort("feature_accel_map", m * self._n)
         self._xi = self.DeclareDiscreteState(2 * m)
@@ -96,18 +98,13 @@ class AuxiliaryDynamics(LeafSystem):
 
     def delta_r(self, context: Context) -> np.ndarray:
         """Δr = J_s M̂⁻¹ Δτ (m, px/s²) from the inputs."""
-        dtau = self._delta_tau_port.Eval(context)
-        if not np.any(dtau):
-            return np.zeros(self._m)
         G = self._map_port.Eval(context).reshape(self._m, self._n)
-        return G @ dtau
+        return feature_acceleration_loss(G, self._delta_tau_port.Eval(context))
 
     def advanced_state(self, context: Context) -> tuple[np.ndarray, np.ndarray]:
-        """ξ′₁, ξ′₂ one period after the stored state, under the current inputs."""
-        xi = context.get_discrete_state(self._xi).value()
-        x1, x2 = xi[: self._m], xi[self._m :]
-        dr = self.delta_r(context)
-        return self._a1 * x1 + self._c12 * x2 + self._g1 * dr, self._a2 * x2 + self._g2 * dr
+        """ξ′₁, ξ′₂ one period after the stored state, under the current inputs (what the ports output)."""
+        advanced = self._advanced.Eval(context)
+        return advanced[0].copy(), advanced[1].copy()
 
     def _calc_advanced(self, context: Context, value: AbstractValue) -> None:
         xi = context.get_discrete_state(self._xi).value()

@@ -10,6 +10,7 @@ from drake_vsadmit.config import TrajectoryConfig
 from drake_vsadmit.geometry.camera import PinholeIntrinsics
 from drake_vsadmit.geometry.trajectory import desired_force
 from drake_vsadmit.model import kernels
+from drake_vsadmit.model.laws import pack_path
 
 
 class DesiredTrajectory(LeafSystem):
@@ -60,10 +61,7 @@ class DesiredTrajectory(LeafSystem):
         self._intr = intrinsics
         m = 2 * len(self._p_WA)
         # desired_tool_position and features_of_translating_camera, compiled; their parameters packed once.
-        self._path = np.array(
-            [cfg.hold_end_s, cfg.approach_end_s, cfg.approach_cubic_m_per_s3, *cfg.approach_target_W_m,
-             cfg.circle_radius_m, cfg.circle_rate_rad_per_s, *cfg.circle_center_W_m], dtype=float,
-        )  # fmt: skip
+        self._path = pack_path(cfg)
         self._camera = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
         # The outputs are a function of time alone: every port of one instant reads one evaluation, memoized by
         # its time (exact: the time is the whole key), [p_d, ṗ_d, p̈_d, s_d, ṡ_d, s̈_d, Z_d].

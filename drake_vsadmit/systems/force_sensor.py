@@ -12,41 +12,8 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from drake_vsadmit.model import kernels
 from drake_vsadmit.model.faults import ForceFaults, force_offset_N, in_any_window
+from drake_vsadmit.model.laws import contact_force_W, contact_normal_force  # noqa: F401  (this sensor's law)
 from drake_vsadmit.model.noise import FORCE_STREAM, SeededNoise, tick_index
-
-
-def contact_force_W(
-    R_WT: np.ndarray,
-    f_reaction_T: np.ndarray,
-    p_TTcm_T: np.ndarray,
-    w_WT: np.ndarray,
-    A_WT: SpatialAcceleration,
-    mass_kg: float,
-    g_W: np.ndarray,
-) -> np.ndarray:
-    """f_contact = m (a_WTcm - g) - R_WT f_reaction [N, world]: the weld's reaction on the tool (force part, in the
-    tool frame T) less the tool's own weight and inertia (centre of mass at p_TTcm_T).
-
-    The numpy reference of ForceSensor's compiled path (:func:`drake_vsadmit.model.kernels.contact_force`).
-    """
-    f_reaction_W = R_WT @ f_reaction_T
-    p_TTcm_W = R_WT @ p_TTcm_T
-    a_WTcm = A_WT.Shift(p_TTcm_W, w_WT).translational()
-    return mass_kg * (a_WTcm - g_W) - f_reaction_W
-
-
-def contact_normal_force(
-    R_WT: np.ndarray,
-    f_reaction_T: np.ndarray,
-    p_TTcm_T: np.ndarray,
-    w_WT: np.ndarray,
-    A_WT: SpatialAcceleration,
-    mass_kg: float,
-    g_W: np.ndarray,
-    n_W: np.ndarray,
-) -> float:
-    """n · f_contact [N] (:func:`contact_force_W`): what the sensor measures."""
-    return float(n_W @ contact_force_W(R_WT, f_reaction_T, p_TTcm_T, w_WT, A_WT, mass_kg, g_W))
 
 
 class ForceSensor(LeafSystem):

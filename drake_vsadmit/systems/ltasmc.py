@@ -13,65 +13,18 @@ from drake_vsadmit.model.feature_space import (
     hold_acceleration,
     valid_rows,
 )
+from drake_vsadmit.model.laws import (  # noqa: F401  (computed_torque: re-exported, the law this block computes)
+    ADAPTIVE_LAWS,
+    LAW_CODES,
+    SLIDING_LAYOUT,
+    computed_torque,
+    feature_acceleration_command,
+    gain_constants,
+    gains_in_use,
+    sliding_variable,
+    update_gain,
+)
 from drake_vsadmit.model.robot import ArmModel, FeatureDynamics
-
-ADAPTIVE_LAWS = ("leakage", "integral", "static")
-_LAW_CODES = {"leakage": kernels.LAW_LEAKAGE, "integral": kernels.LAW_INTEGRAL, "static": kernels.LAW_STATIC}
-
-
-def sliding_variable(
-    e_sf: np.ndarray, e_sf_dot: np.ndarray, xi1: np.ndarray, xi1_dot: np.ndarray, lam: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """e_c = e_sf - ξ′₁ (29), ė_c, and r = ė_c + Λ e_c (30)."""
-    e_c = e_sf - xi1
-    e_c_dot = e_sf_dot - xi1_dot
-    return e_c, e_c_dot, e_c_dot + lam * e_c
-
-
-def feature_acceleration_command(
-    s_r_ddot: np.ndarray,
-    xi1_dot: np.ndarray,
-    xi2: np.ndarray,
-    e_c_dot: np.ndarray,
-    r: np.ndarray,
-    k: np.ndarray,
-    lam: np.ndarray,
-    phi: np.ndarray,
-    h1: np.ndarray,
-    h2: np.ndarray,
-) -> np.ndarray:
-    """v = s̈_r - Ĥ₁ ξ̇′₁ - Ĥ₂ ξ′₂ - Λ ė_c - K sgn(r) - Φ r (px/s²): (32)-(33) divided by M̄."""
-    return s_r_ddot - h1 * xi1_dot - h2 * xi2 - lam * e_c_dot - k * np.sign(r) - phi * r
-
-
-def computed_torque(fd: FeatureDynamics, v_cmd: np.ndarray, F_n: float, n_W: np.ndarray) -> np.ndarray:
-    """τ = M J_s⁺ (v - J̇_s q̇) + C q̇ + g + Jᵀ F_e: (32)-(35) with τ = J_sᵀ τ̄ (docs/modelling.md, 'Computed-torque form').
-
-    J_s⁺ b by :func:`feature_space_pinv_solve` (a solve of the normal equations for n <= 6 joints, the
-    minimum-norm solution for redundant arms).  The contact term uses the measured
-    normal force: the plane pushes the tool with +F_n n, eq. (1)'s F_e = -F_n n.
-    """
-    b = v_cmd - fd.Jdot_s_v
-    qdd = feature_space_pinv_solve(fd.J_s, b)
-    return fd.M @ qdd + fd.Cv - fd.tau_g - fd.J_tip.T @ (F_n * n_W)
-
-
-def update_gain(k: np.ndarray, r: np.ndarray, law: str, mu: np.ndarray, a: np.ndarray, period_s: float) -> np.ndarray:
-    """Adaptive gain after one period with |r| held.
-
-    leakage (34): k̇ = |r| - μ k, exact: k⁺ = e^{-μT} k + (1 - e^{-μT}) |r| / μ;
-    integral (the conventional law, docs/modelling.md, 'ASMC'): k̇ = a |r|, k⁺ = k + a |r| T;
-    static (eq. 55 read literally): k = a |r|.
-    """
-    ar = np.abs(r)
-    if law == "leakage":
-        decay = np.exp(-mu * period_s)
-        return decay * k + (-np.expm1(-mu * period_s)) / mu * ar
-    if law == "integral":
-        return k + a * ar * period_s
-    if law == "static":
-        return a * ar
-    raise ValueError(f"unknown adaptive law {law!r}; allowed: {ADAPTIVE_LAWS}")
 
 
 class LTASMC(LeafSystem):
@@ -172,11 +125,9 @@ class LTASMC(LeafSystem):
         self._n = n
         self._zero_m = np.zeros(m)
         # The functions above, compiled (drake_vsadmit.model.kernels), with their constants packed once.
-        self._P = np.ascontiguousarray([self._lam, self._phi, self._h1, self._h2, self._a])
-        self._G = np.ascontiguousarray(
-            [np.exp(-self._mu * self._period), (-np.expm1(-self._mu * self._period)) / self._mu, self._a]
-        )
-        self._law_code = _LAW_CODES[adaptive_law]
+        self._P = SLIDING_LAYOUT.stack(lam=self._lam, phi=self._phi, h1=self._h1, h2=self._h2, a=self._a)
+        self._G = gain_constants(self._mu, self._a, self._period)
+        self._law_code = LAW_CODES[adaptive_law]
         self._e_c_buf, self._r_buf, self._k_used, self._b, self._k_next = (np.empty(m) for _ in range(5))
         self._JtJ, self._Jtb, self._tau_buf = np.empty((n, n)), np.empty(n), np.empty(n)
         self._state_port = self.DeclareVectorInputPort("state", 2 * n)
@@ -244,7 +195,7 @@ class LTASMC(LeafSystem):
         else:
             xi1 = xi2 = xi1_dot = self._zero_m
         F = self._F_port.Eval(context)
-        fd = self._model.evaluate_state(x, s, Z)
+        fd = self._model.evaluate(x[: self._n], x[self._n :], s, Z)
         k = context.get_discrete_state(self._k).value()
         e_c, r, k_used, b = self._e_c_buf, self._r_buf, self._k_used, self._b
         kernels.sliding_mode_law(s, s_r, s_r_dot, s_r_ddot, xi1, xi2, xi1_dot, fd.s_dot, fd.Jdot_s_v, fd.J_s, k,
@@ -260,6 +211,12 @@ class LTASMC(LeafSystem):
         map_T = kernels.solve(fd.M, fd.J_s.T)
         kernels.update_gain(k_used, r, self._law_code, self._G, self._period, self._k_next)
         return tau, e_c, r, self._k_next, map_T
+
+    def _joint_torque(self, fd: FeatureDynamics, qdd: np.ndarray, F: float) -> np.ndarray:
+        """τ for the joint acceleration q̈ (laws.joint_torque, by the kernel), in a new array."""
+        tau = np.empty(self._n)
+        kernels.computed_torque(fd.M, np.ascontiguousarray(qdd), fd.Cv, fd.tau_g, fd.J_tip, self._n_W, F, tau)
+        return tau
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         if self._loss is not None and self._degraded(context, discrete_state):
@@ -294,7 +251,7 @@ class LTASMC(LeafSystem):
         if not np.all(np.isfinite(tau)):
             raise RuntimeError(f"LTASMC: non-finite torque {tau} at t = {context.get_time():.4f} s (degraded camera)")
         discrete_state.set_value(self._tau, tau)
-        discrete_state.set_value(self._map, np.linalg.solve(fd.M, fd.J_s.T).T.ravel())
+        discrete_state.set_value(self._map, kernels.solve(fd.M, fd.J_s.T).T.ravel())
         return True
 
     def _masked_torque(self, context, discrete_state, valid, fd: FeatureDynamics, F: float) -> np.ndarray:
@@ -307,7 +264,7 @@ class LTASMC(LeafSystem):
             xi1 = xi2 = xi1_dot = self._zero_m
         k = context.get_discrete_state(self._k).value()
         e_c, e_c_dot, r = sliding_variable(s - s_r, fd.s_dot - s_r_dot, xi1, xi1_dot, self._lam)
-        k_used = self._a * np.abs(r) if self._law == "static" else k
+        k_used = gains_in_use(k, r, self._law, self._a)
         v_cmd = feature_acceleration_command(
             s_r_ddot, xi1_dot, xi2, e_c_dot, r, k_used, self._lam, self._phi, self._h1, self._h2
         )
@@ -319,7 +276,7 @@ class LTASMC(LeafSystem):
         discrete_state.set_value(self._r, r)
         discrete_state.set_value(self._e_c, e_c)
         discrete_state.get_mutable_vector(self._hold).SetAtIndex(0, 0.0)
-        return fd.M @ qdd + fd.Cv - fd.tau_g - fd.J_tip.T @ (F * self._n_W)
+        return self._joint_torque(fd, qdd, F)
 
     def _hold_torque(self, context, discrete_state, x, fd: FeatureDynamics, F: float) -> np.ndarray:
         """The camera-loss policy: hold q at the loss, moved along n by the admittance's reference."""
@@ -333,4 +290,4 @@ class LTASMC(LeafSystem):
         dz = float(self._n_W @ (p_r - p_hold))
         q_target = q_hold + np.linalg.pinv(fd.J_tip) @ (dz * self._n_W)
         qdd = hold_acceleration(x[:n], x[n:], q_target, self._loss.kp_per_s2, self._loss.kd_per_s)
-        return fd.M @ qdd + fd.Cv - fd.tau_g - fd.J_tip.T @ (F * self._n_W)
+        return self._joint_torque(fd, qdd, F)

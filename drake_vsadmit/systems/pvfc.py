@@ -13,34 +13,8 @@ from drake_vsadmit.model.feature_space import (
     hold_acceleration,
     valid_rows,
 )
+from drake_vsadmit.model.laws import force_acceleration_wrench, pvfc_torque  # noqa: F401  (pvfc_torque: this law)
 from drake_vsadmit.model.robot import ArmModel
-
-
-def pvfc_torque(
-    M: np.ndarray,
-    Cv: np.ndarray,
-    tau_g: np.ndarray,
-    J_s: np.ndarray,
-    Jdot_s_v: np.ndarray,
-    J_tool: np.ndarray,
-    J_tip: np.ndarray,
-    n_W: np.ndarray,
-    a_vision: np.ndarray,
-    a_force: float,
-    F_n: float,
-) -> np.ndarray:
-    """τ = τ₀ + τ₁ + τ₂ of eq. (57) in joint space.
-
-    τ₀ = J_sᵀ(C̄ ṡ + ḡ + J̄ᵀF_e) = -M J_s⁺ J̇_s q̇ + C q̇ + g + Jᵀ F_e (J_sᵀ J_s⁺ᵀ = I; M J̇_s⁺ ṡ =
-    -M J_s⁺ J̇_s q̇), τ₁ = M̂ J_s⁺ a_vision, τ₂ = -M̂ J⁺ [a_force n; 0] with J the tool's spatial Jacobian
-    ([translational; rotational] rows, 6 x n) and the force "acceleration" a_force = K_pf e_f + K_if ∫e_f
-    along the plane normal n, as the paper writes it (units of m/s² per the gains).  Here M is the
-    controller's M̂ throughout (the paper's M and M̂ in τ₀, τ₁ coincide for the model the controller has).
-    """
-    qdd_vision = feature_space_pinv_solve(J_s, a_vision - Jdot_s_v)
-    wrench_acc = np.concatenate((a_force * n_W, np.zeros(3)))
-    qdd_force = np.linalg.lstsq(J_tool, wrench_acc, rcond=None)[0]
-    return M @ (qdd_vision - qdd_force) + Cv - tau_g - J_tip.T @ (F_n * n_W)
 
 
 class PVFC(LeafSystem):
@@ -103,7 +77,6 @@ class PVFC(LeafSystem):
         n = model.num_joints
         m = int(num_features)
         self._n = n
-        self._zero3 = np.zeros(3)
         self._e_s_buf, self._b = np.empty(m), np.empty(m)
         self._JtJ, self._Jtb, self._tau_buf = np.empty((n, n)), np.empty(n), np.empty(n)
         self._state_port = self.DeclareVectorInputPort("state", 2 * n)
@@ -147,7 +120,7 @@ class PVFC(LeafSystem):
         s_d, s_d_dot = self._s_d_port.Eval(context), self._s_d_dot_port.Eval(context)
         s_d_ddot = self._s_d_ddot_port.Eval(context)
         F_d, F = self._F_d_port.Eval(context), self._F_port.Eval(context)
-        fd = self._model.evaluate_state(x, s, Z)
+        fd = self._model.evaluate(x[: self._n], x[self._n :], s, Z)
         K_dv, K_pv, K_pf, K_if = self._gains
         e_s, b = self._e_s_buf, self._b
         kernels.pvfc_vision(s, s_d, s_d_dot, s_d_ddot, fd.s_dot, fd.Jdot_s_v, K_dv, K_pv, fd.J_s, e_s, b,
@@ -159,7 +132,7 @@ class PVFC(LeafSystem):
         qdd_vision = kernels.solve(self._JtJ, self._Jtb) if self._n <= 6 else feature_space_pinv_solve(fd.J_s, b)
         if self._loss is not None:
             qdd_vision = self._degraded_vision(context, x, fd, b, qdd_vision)
-        wrench_acc = np.concatenate((a_force * self._n_W, self._zero3))
+        wrench_acc = force_acceleration_wrench(a_force, self._n_W)
         qdd_force = kernels.lstsq(self._model.tool_jacobian(), wrench_acc)
         tau = self._tau_buf
         if not kernels.computed_torque(fd.M, qdd_vision - qdd_force, fd.Cv, fd.tau_g, fd.J_tip, self._n_W, float(F[0]),

@@ -6,12 +6,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from drake_vsadmit.model import kernels
+from drake_vsadmit.model.laws import saturate  # noqa: F401  (eq. 2, this block's law)
 from drake_vsadmit.model.noise import TORQUE_STREAM, SeededNoise, tick_index
-
-
-def saturate(tau: np.ndarray, tau_min: np.ndarray, tau_max: np.ndarray) -> np.ndarray:
-    """sat(τ) of eq. (2), per joint."""
-    return np.minimum(np.maximum(tau, tau_min), tau_max)
 
 
 class TorqueSaturation(LeafSystem):

@@ -1,31 +1,53 @@
-"""The compiled kernels (drake_vsadmit.model.kernels) against the numpy functions they mirror, the tested references.
+"""Both implementations of drake_vsadmit.model.kernels (compiled, and the numpy references) against the numpy
+functions they are composed of or mirror.
 
-Equality is exact: a kernel performs the reference's floating-point operations in the same order, and its
-matrix products are the same BLAS calls on operands of the same memory layout (np.dot, as numpy's ``@`` does),
-its solves numpy's own LAPACK gufuncs.  That is what keeps a simulation bitwise what it was before the kernels
-(tests/test_regression.py then holds to the last bit, not only to its 1e-9).  A difference of one rounding here
-means an operation order, an operand layout or a library that is not the reference's.
+Equality is exact: a compiled kernel performs the reference's floating-point operations in the same order, and
+its matrix products are the same BLAS calls on operands of the same memory layout (np.dot, as numpy's ``@``
+does), its solves numpy's own LAPACK gufuncs.  That is what keeps a simulation the same to the last bit on either
+path (tests/running/test_regression.py then holds on both, not only to its 1e-9).  A difference of one rounding
+here means an operation order, an operand layout or a library that is not the reference's.
 """
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialAcceleration
+from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_vsadmit.config import Config, TrajectoryConfig
+from drake_vsadmit.config import Config, ConfigError, TrajectoryConfig
 from drake_vsadmit.geometry import camera
 from drake_vsadmit.geometry.trajectory import desired_tool_position
-from drake_vsadmit.model import kernels
+from drake_vsadmit.model import kernels, laws
+from drake_vsadmit.model.laws import (
+    computed_torque,
+    contact_force_W,
+    contact_normal_force,
+    feature_acceleration_command,
+    pvfc_torque,
+    saturate,
+    sliding_variable,
+    update_gain,
+)
 from drake_vsadmit.model.robot import ArmModel, intrinsics_of
 from drake_vsadmit.systems import LTASMC, PVFC, AuxiliaryDynamics, DesiredTrajectory, VisionAdmittanceReference
-from drake_vsadmit.systems.force_sensor import contact_force_W, contact_normal_force
-from drake_vsadmit.systems.ltasmc import computed_torque, feature_acceleration_command, sliding_variable, update_gain
-from drake_vsadmit.systems.pvfc import pvfc_torque
-from drake_vsadmit.systems.torque_saturation import saturate
+from drake_vsadmit.systems.auxiliary_dynamics import adm_transition
 from tests.helpers import true_features
+
+REFERENCE = kernels.implementation("reference")
+try:
+    COMPILED = kernels.implementation("compiled")
+except ConfigError:  # installed without a compiler: the references alone
+    COMPILED = None
+IMPLEMENTATIONS = [pytest.param(REFERENCE, id="reference")]
+IMPLEMENTATIONS += [
+    pytest.param(COMPILED, id="compiled", marks=pytest.mark.skipif(COMPILED is None, reason="not built"))
+]
 
 CONFIG = Config()
 INTR = intrinsics_of(CONFIG)
@@ -50,25 +72,42 @@ def _state(rng):
     return q, v, s, Z
 
 
+@pytest.fixture(params=IMPLEMENTATIONS)
+def K(request):
+    """One implementation of the kernels."""
+    return request.param
+
+
+def test_both_implementations_define_every_kernel_and_the_declared_constants():
+    for impl in (REFERENCE, COMPILED):
+        if impl is not None:
+            missing = [name for name in kernels.KERNEL_NAMES if not callable(getattr(impl, name, None))]
+            assert missing == [], impl.__name__
+    if COMPILED is not None:  # the codes and limits the C was built with are the Python declarations
+        assert (COMPILED.LAW_LEAKAGE, COMPILED.LAW_INTEGRAL, COMPILED.LAW_STATIC) == (
+            laws.LAW_LEAKAGE, laws.LAW_INTEGRAL, laws.LAW_STATIC)  # fmt: skip
+        assert (COMPILED.MAX_POINTS, COMPILED.MAX_JOINTS) == (laws.MAX_POINTS, laws.MAX_JOINTS)
+
+
 @pytest.mark.parametrize("shared_rate", [False, True])
-def test_project_with_derivatives(shared_rate):
+def test_project_with_derivatives(K, shared_rate):
     rng = np.random.default_rng(1)
     for _ in range(50):
         p = _points(rng)
         rows = 1 if shared_rate else 4
         pd, pdd = rng.normal(size=(rows, 3)), rng.normal(size=(rows, 3))
         out = [np.empty(8) for _ in range(3)]
-        kernels.project_with_derivatives(p, pd, pdd, F, CX, CY, *out)
+        K.project_with_derivatives(p, pd, pdd, F, CX, CY, *out)
         for got, want in zip(out, camera.project_with_derivatives(p, pd, pdd, INTR), strict=True):
             np.testing.assert_array_equal(got, want)
 
 
-def test_interaction_matrix():
+def test_interaction_matrix(K):
     rng = np.random.default_rng(2)
     for _ in range(50):
         s, Z = rng.uniform(0, 1024, 8), rng.uniform(0.05, 1.0, 4)
         L = np.empty((8, 6))
-        kernels.interaction_matrix(s, Z, F, CX, CY, L)
+        K.interaction_matrix(s, Z, F, CX, CY, L)
         np.testing.assert_array_equal(L, camera.interaction_matrix(s, Z, INTR))
 
 
@@ -86,38 +125,39 @@ def _measure_reference(X_WC: RigidTransform, p_WA: np.ndarray):
     [((0.5, 0.0, 0.8), True), ((0.5, 0.0, 0.2), False), ((3.0, 0.0, 0.8), False)],
     ids=["all in view", "points behind the camera", "points outside the image"],
 )
-def test_camera_measure(p_WC, visible):
+def test_camera_measure(K, p_WC, visible):
     rng = np.random.default_rng(3)
     for _ in range(20):
         X_WC = RigidTransform(RollPitchYaw(np.pi + rng.normal(scale=0.05), rng.normal(scale=0.05), 0.0), p_WC)
         s, Z = np.empty(8), np.empty(4)
-        got_visible = kernels.camera_measure(X_WC.GetAsMatrix34(), P_WA, F, CX, CY, 1024.0, 1024.0, s, Z)
+        got_visible = K.camera_measure(X_WC.GetAsMatrix34(), P_WA, F, CX, CY, 1024.0, 1024.0, s, Z)
         want_s, want_Z, want_visible = _measure_reference(X_WC, P_WA)
         np.testing.assert_array_equal(s, want_s)
         np.testing.assert_array_equal(Z, want_Z)
         assert got_visible == want_visible == visible
 
 
-def test_translating_camera_features():
+def test_translating_camera_features(K):
     rng = np.random.default_rng(4)
     R_WC = RollPitchYaw(np.pi, 0.1, 0.2).ToRotationMatrix().matrix() @ np.eye(3)  # row-major, as the blocks'
     for _ in range(50):
         p_WC, v, a = rng.normal(size=3) * 0.1 + (0.5, 0.0, 0.8), rng.normal(size=3), rng.normal(size=3)
         out = [np.empty(8), np.empty(8), np.empty(8), np.empty(4)]
-        kernels.translating_camera_features(R_WC, p_WC, v, a, P_WA, F, CX, CY, *out)
+        K.translating_camera_features(R_WC, p_WC, v, a, P_WA, F, CX, CY, *out)
         want = camera.features_of_translating_camera(R_WC, p_WC, v, a, P_WA, INTR)
         for got, w in zip(out, want, strict=True):
             np.testing.assert_array_equal(got, w)
 
 
-def test_desired_tool_position_in_every_phase():
+def test_desired_tool_position_in_every_phase(K):
     cfg = TrajectoryConfig()
-    system = DesiredTrajectory(cfg=cfg, R_WT=np.eye(3), X_TC=RigidTransform(), p_WA=P_WA, intrinsics=INTR)
+    params = laws.pack_path(cfg)
+    assert params.shape == (laws.PATH_LAYOUT.size,) and params[laws.PATH_LAYOUT["circle_center_W_m"]][2] == 0.4
     times = [0.0, 0.5, 1.999, 2.0, 2.5, cfg.hold_end_s, 3.0005, 7.3, 19.999, 20.0, 31.4]
     times += list(np.random.default_rng(5).uniform(0.0, 25.0, 200))
     for t in times:
         p, v, a = np.empty(3), np.empty(3), np.empty(3)
-        kernels.desired_tool_position(float(t), system._path, p, v, a)
+        K.desired_tool_position(float(t), params, p, v, a)
         for got, want in zip((p, v, a), desired_tool_position(float(t), cfg), strict=True):
             np.testing.assert_array_equal(got, want)
 
@@ -140,7 +180,7 @@ def test_desired_trajectory_ports_are_functions_of_time_alone():
             np.testing.assert_array_equal(system.GetOutputPort("p_d").Eval(context), p_d)
 
 
-def test_reference_features_and_admittance_step():
+def test_reference_features_and_admittance_step(K):
     R_WT, X_TC = MODEL.task_geometry(Q0)
     system = VisionAdmittanceReference(
         stiffness_N_per_m=50.0, damping_N_s_per_m=10.0, inertia_kg=0.1, k_p=0.02, k_j=0.08, R_WT=R_WT, X_TC=X_TC,
@@ -156,31 +196,67 @@ def test_reference_features_and_admittance_step():
                   "F_meas": [rng.uniform(0, 12)]}  # fmt: skip
         for name, value in motion.items():
             system.GetInputPort(name).FixValue(context, np.asarray(value, dtype=float))
-        out = system._features_cache.Eval(context)
-        want = system.reference_features(context)  # the numpy path (features_of_translating_camera)
+        out = np.empty(27)
+        e, ed, integral, edd = x
+        K.reference_features(system._R_WC, system._p_TC_W, *(np.asarray(motion[k]) for k in ("p_d", "p_d_dot",
+                             "p_d_ddot")), system._n_W, P_WA, e, ed, edd, F, CX, CY, out)  # fmt: skip
+        want = system.reference_features(context)  # the block's numpy path (features_of_translating_camera)
         np.testing.assert_array_equal(out[:24], np.concatenate(want))
         np.testing.assert_array_equal(out[24:], system.reference_motion(context)[0])
-        # The update: exact ZOH of the admittance, as the numpy expression of the block computes it.
-        e, ed, integral, _ = x
+        # The update: exact ZOH of the admittance, written out here from its definition.
         e_f = 10.0 - motion["F_meas"][0]
         u = system.k_p * e_f + system.k_j * integral
         y = system._Ad @ np.array([e, ed]) + system._Bd * u
         nxt = np.empty(4)
-        assert kernels.admittance_step(system._Ad, system._Bd, x, 10.0, motion["F_meas"][0], system.k_p, system.k_j,
-                                       1e-3, nxt)  # fmt: skip
+        assert K.admittance_step(system._Ad, system._Bd, x, 10.0, motion["F_meas"][0], system.k_p, system.k_j,
+                                 1e-3, nxt)  # fmt: skip
         np.testing.assert_array_equal(nxt, [y[0], y[1], integral + e_f * 1e-3, (y[1] - ed) / 1e-3])
-    assert not kernels.admittance_step(system._Ad, system._Bd, x, 10.0, math.nan, 0.1, 0.1, 1e-3, nxt)
+    assert not K.admittance_step(system._Ad, system._Bd, x, 10.0, math.nan, 0.1, 0.1, 1e-3, nxt)
 
 
-def test_arm_model_evaluate_equals_the_numpy_reference():
+def _feature_kinematics_numpy(model: ArmModel, q, v, s, Z):
+    """J_s, J̇_s q̇ and ṡ composed of drake_vsadmit.geometry.camera's functions, written out here."""
+    model.set_state(q, v)
+    plant, ctx, W, C = model.plant, model.context, model.plant.world_frame(), model.camera_frame
+    J_C = model.camera_jacobian()
+    V = J_C @ v
+    A = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, C, np.zeros(3), W, C)
+    p = camera.back_project(s, Z, INTR)
+    pdot = camera.point_velocity_in_camera(p, V[:3], V[3:])
+    pddot = camera.point_acceleration_in_camera(p, pdot, V[:3], V[3:], A.translational(), A.rotational())
+    _, s_dot, Jdot_s_v = camera.project_with_derivatives(p, pdot, pddot, INTR)
+    return camera.interaction_matrix(s, Z, INTR) @ J_C, Jdot_s_v, s_dot
+
+
+def test_feature_kinematics_and_arm_model_evaluate(K):
     rng = np.random.default_rng(7)
     for delta in (0.0, 0.05):
         model = ArmModel.from_config(CONFIG, inertia_uncertainty=delta)
         for _ in range(10):
             q, v, s, Z = _state(rng)
-            got, want = model.evaluate(q, v, s, Z), model.evaluate_reference(q, v, s, Z)
-            for field in ("M", "Cv", "tau_g", "J_s", "Jdot_s_v", "J_tip", "s_dot"):
-                np.testing.assert_array_equal(getattr(got, field), getattr(want, field), err_msg=field)
+            want = _feature_kinematics_numpy(model, q, v, s, Z)
+            plant, ctx, W, C = model.plant, model.context, model.plant.world_frame(), model.camera_frame
+            J_WC = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, C, np.zeros(3), W, C)
+            A = plant.CalcBiasSpatialAcceleration(ctx, JacobianWrtVariable.kV, C, np.zeros(3), W, C).get_coeffs()
+            J_C, J_s, s_dot, Jdot = np.empty((6, 6), order="F"), np.empty((8, 6)), np.empty(8), np.empty(8)
+            K.feature_kinematics(J_WC, v, s, Z, A, F, CX, CY, J_C, J_s, s_dot, Jdot)
+            np.testing.assert_array_equal(J_C, model.camera_jacobian())
+            for got, w in zip((J_s, Jdot, s_dot), want, strict=True):
+                np.testing.assert_array_equal(got, w)
+            fd = model.evaluate(q, v, s, Z)  # the process's implementation, into new arrays
+            for got, w in zip((fd.J_s, fd.Jdot_s_v, fd.s_dot), want, strict=True):
+                np.testing.assert_array_equal(got, w)
+            np.testing.assert_array_equal(fd.M, model.mass_matrix())
+
+
+def test_arm_model_evaluate_returns_arrays_of_its_own():
+    rng = np.random.default_rng(17)
+    q, v, s, Z = _state(rng)
+    first = MODEL.evaluate(q, v, s, Z)
+    kept = [x.copy() for x in (first.J_s, first.s_dot, first.Jdot_s_v, first.M)]
+    MODEL.evaluate(*_state(rng))
+    for x, k in zip((first.J_s, first.s_dot, first.Jdot_s_v, first.M), kept, strict=True):
+        np.testing.assert_array_equal(x, k)
 
 
 def _fix(system, context, **values):
@@ -208,7 +284,7 @@ def test_sliding_mode_controllers_equal_the_numpy_laws(law, use_adm):
         k = rng.uniform(0, 5, 8)
         context.SetDiscreteState(system._k, k)
         out = system.control(context)
-        fd = model.evaluate_reference(q, v, s, Z)
+        fd = model.evaluate(q, v, s, Z)
         e_c, e_c_dot, r = sliding_variable(s - inputs["s_r"], fd.s_dot - inputs["s_r_dot"], xi[0], xi[2], lam)
         k_used = a * np.abs(r) if law == "static" else k
         v_cmd = feature_acceleration_command(inputs["s_r_ddot"], xi[2], xi[1], e_c_dot, r, k_used, lam, phi,
@@ -218,6 +294,36 @@ def test_sliding_mode_controllers_equal_the_numpy_laws(law, use_adm):
         np.testing.assert_array_equal(out.tau, computed_torque(fd, v_cmd, float(inputs["F_meas"]), N_W))
         np.testing.assert_array_equal(out.k_next, update_gain(k_used, r, law, mu, a, 1e-3))
         np.testing.assert_array_equal(out.feature_accel_map, np.linalg.solve(fd.M, fd.J_s.T).T)
+
+
+def test_sliding_mode_law_and_gain_kernels(K):
+    """The kernels the controllers call, each implementation against the laws."""
+    rng = np.random.default_rng(19)
+    m, n = 8, 6
+    for law in laws.ADAPTIVE_LAWS:
+        vecs = [rng.normal(size=m) for _ in range(9)]
+        s, s_r, s_r_dot, s_r_ddot, xi1, xi2, xi1_dot, s_dot, Jdot = vecs
+        J_s, k = rng.normal(size=(m, n)), rng.uniform(0, 5, m)
+        lam, phi, h1, h2, a, mu = (rng.uniform(1.0, 20.0, m) for _ in range(6))
+        P = laws.SLIDING_LAYOUT.stack(lam=lam, phi=phi, h1=h1, h2=h2, a=a)
+        outs = e_c, r, k_used, b = [np.empty(m) for _ in range(4)]
+        JtJ, Jtb = np.empty((n, n)), np.empty(n)
+        K.sliding_mode_law(*vecs, J_s, k, P, laws.LAW_CODES[law], *outs, JtJ, Jtb)
+        want_e_c, e_c_dot, want_r = sliding_variable(s - s_r, s_dot - s_r_dot, xi1, xi1_dot, lam)
+        want_k = a * np.abs(want_r) if law == "static" else k
+        v_cmd = feature_acceleration_command(s_r_ddot, xi1_dot, xi2, e_c_dot, want_r, want_k, lam, phi, h1, h2)
+        for got, want in ((e_c, want_e_c), (r, want_r), (k_used, want_k), (b, v_cmd - Jdot), (JtJ, J_s.T @ J_s),
+                          (Jtb, J_s.T @ (v_cmd - Jdot))):  # fmt: skip
+            np.testing.assert_array_equal(got, want)
+        k_next = np.empty(m)
+        K.update_gain(k_used, r, laws.LAW_CODES[law], laws.gain_constants(mu, a, 1e-3), 1e-3, k_next)
+        np.testing.assert_array_equal(k_next, update_gain(k_used, r, law, mu, a, 1e-3))
+        M, qdd, Cv, tau_g, J_tip = rng.normal(size=(n, n)), *(rng.normal(size=n) for _ in range(3)), \
+            np.asfortranarray(rng.normal(size=(3, n)))  # fmt: skip
+        tau = np.empty(n)
+        assert K.computed_torque(np.asfortranarray(M), qdd, Cv, tau_g, J_tip, N_W, 4.0, tau)
+        np.testing.assert_array_equal(tau, laws.joint_torque(np.asfortranarray(M), qdd, Cv, tau_g, J_tip, N_W, 4.0))
+        assert not K.computed_torque(M, np.full(n, np.nan), Cv, tau_g, J_tip, N_W, 4.0, tau)
 
 
 def test_pvfc_equals_the_numpy_law():
@@ -232,7 +338,7 @@ def test_pvfc_equals_the_numpy_law():
              F_d=F_d, F_meas=F_meas)  # fmt: skip
         context.SetDiscreteState(system._integral, [integral])
         out = system.control(context)
-        fd = MODEL.evaluate_reference(q, v, s, Z)
+        fd = MODEL.evaluate(q, v, s, Z)
         a_vision = s_d_ddot - 20.0 * (fd.s_dot - s_d_dot) - 50.0 * (s - s_d)
         e_f = float(F_d - F_meas)
         want = pvfc_torque(fd.M, fd.Cv, fd.tau_g, fd.J_s, fd.Jdot_s_v, MODEL.tool_jacobian(), fd.J_tip, N_W,
@@ -242,7 +348,7 @@ def test_pvfc_equals_the_numpy_law():
         assert out.e_f == e_f
 
 
-def test_contact_force_equals_the_reference_with_drakes_shift():
+def test_contact_force_equals_the_reference_with_drakes_shift(K):
     rng = np.random.default_rng(11)
     for _ in range(200):
         X = RigidTransform(RollPitchYaw(*rng.normal(size=3)), rng.normal(size=3))
@@ -251,36 +357,46 @@ def test_contact_force_equals_the_reference_with_drakes_shift():
         A = SpatialAcceleration(alpha, acc)
         R = X.rotation().matrix()
         out = np.empty(3)
-        assert kernels.contact_force(X.GetAsMatrix34(), f, p, w, A.get_coeffs(), m, g, n, out) == contact_normal_force(
+        assert K.contact_force(X.GetAsMatrix34(), f, p, w, A.get_coeffs(), m, g, n, out) == contact_normal_force(
             R, f, p, w, A, m, g, n
         )
         np.testing.assert_array_equal(out, contact_force_W(R, f, p, w, A, m, g))
 
 
-def test_auxiliary_dynamics_advance_equals_the_numpy_transition():
+def test_auxiliary_dynamics_advance_equals_the_zero_order_hold(K):
     rng = np.random.default_rng(12)
-    system = AuxiliaryDynamics(h1=rng.uniform(5, 20, 8), h2=rng.uniform(30, 60, 8), num_joints=6)
+    h1, h2 = rng.uniform(5, 20, 8), rng.uniform(30, 60, 8)
+    system = AuxiliaryDynamics(h1=h1, h2=h2, num_joints=6)
     context = system.CreateDefaultContext()
     value = AbstractValue.Make(np.zeros((3, 8)))
+    a1, c12, g1, a2, g2 = adm_transition(h1, h2, 1e-3)
     for dtau in (np.zeros(6), rng.normal(size=6), np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])):
-        context.SetDiscreteState(rng.normal(size=16))
-        _fix(system, context, delta_tau=dtau, feature_accel_map=rng.normal(size=48))
+        xi, G = rng.normal(size=16), rng.normal(size=48)
+        dr = G.reshape(8, 6) @ dtau if np.any(dtau) else np.zeros(8)
+        x1 = a1 * xi[:8] + c12 * xi[8:] + g1 * dr
+        x2 = a2 * xi[8:] + g2 * dr
+        want = np.vstack((x1, x2, -h1 * x1 + x2))
+        out = np.empty((3, 8))
+        K.adm_advance(xi, dtau, G, system._T, out)
+        np.testing.assert_array_equal(out, want)
+        context.SetDiscreteState(xi)  # the block, on the process's implementation
+        _fix(system, context, delta_tau=dtau, feature_accel_map=G)
         system._calc_advanced(context, value)
-        x1, x2 = system.advanced_state(context)
-        np.testing.assert_array_equal(value.get_value(), np.vstack((x1, x2, -system._h1 * x1 + x2)))
+        np.testing.assert_array_equal(value.get_value(), want)
 
 
-def test_saturation_equals_numpy_with_disturbance_infinite_limits_and_nan():
+def test_saturation_equals_numpy_with_disturbance_infinite_limits_and_nan(K):
     rng = np.random.default_rng(13)
     lo, hi = np.array([-8.0, -np.inf, -1, -8, -8, -8]), np.array([8.0, np.inf, 1, 8, 8, 8])
     for tau in (rng.normal(scale=10, size=6), np.array([np.nan, 1.0, -3.0, 9.0, -9.0, 0.0])):
         w, out = rng.normal(size=6), np.empty(6)
         for fraction in (0.0, 0.01):
-            kernels.saturate(tau, lo, hi, fraction, w, out)
+            K.saturate(tau, lo, hi, fraction, w, out)
             sat = saturate(tau, lo, hi)
             np.testing.assert_array_equal(out, sat + fraction * np.abs(sat) * w if fraction > 0 else sat)
-        kernels.saturation_loss(tau, lo, hi, out)
+        K.saturation_loss(tau, lo, hi, out)
         np.testing.assert_array_equal(out, saturate(tau, lo, hi) - tau)
+    assert K.all_finite(np.ones(3)) and not K.all_finite(np.array([1.0, np.inf]))
 
 
 @pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # the singular case, refused
@@ -293,40 +409,94 @@ def test_solves_are_numpys_and_refuse_singular_matrices():
         np.testing.assert_array_equal(kernels.lstsq(A, B[:, 1]), np.linalg.lstsq(A, B[:, 1], rcond=None)[0])
     with pytest.raises(np.linalg.LinAlgError):
         kernels.solve(np.zeros((6, 6)), np.ones(6))
-    assert kernels.all_finite(np.ones(3)) and not kernels.all_finite(np.array([1.0, np.inf]))
 
 
 # ----------------------------------------------------------------------------------------------------------
-# The C kernels check what they are given: a wrong layout, type or size is an error naming the argument, never a
-# read past an array or a silently transposed matrix.
+# The compiled kernels check what they are given: a wrong layout, type or size is an error naming the argument,
+# never a read past an array or a silently transposed matrix.
 
 
-def test_kernels_refuse_wrong_arguments():
+@pytest.mark.skipif(COMPILED is None, reason="the compiled kernels are not built")
+def test_compiled_kernels_refuse_wrong_arguments():
     s, Z = np.zeros(8), np.ones(4)
     X_F = np.asfortranarray(np.eye(3, 4))
+    C = COMPILED
     with pytest.raises(TypeError, match="argument 0: a column-major"):
-        kernels.camera_measure(np.ascontiguousarray(X_F), P_WA, F, CX, CY, 640.0, 480.0, s, Z)
+        C.camera_measure(np.ascontiguousarray(X_F), P_WA, F, CX, CY, 640.0, 480.0, s, Z)
     with pytest.raises(TypeError, match="argument 7: an output array must be writable"):
         ro = np.zeros(8)
         ro.flags.writeable = False
-        kernels.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, ro, Z)
+        C.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, ro, Z)
     with pytest.raises(ValueError, match="argument 8: 4 entries expected, got 3"):
-        kernels.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, s, np.ones(3))
+        C.camera_measure(X_F, P_WA, F, CX, CY, 640.0, 480.0, s, np.ones(3))
     with pytest.raises(TypeError, match="argument 1: a 1-d float64 array"):
-        kernels.saturation_loss(np.zeros(6), np.zeros(6, dtype=np.float32), np.ones(6), np.zeros(6))
+        C.saturation_loss(np.zeros(6), np.zeros(6, dtype=np.float32), np.ones(6), np.zeros(6))
     with pytest.raises(TypeError, match="argument 0: a contiguous vector"):
-        kernels.all_finite(np.zeros(8)[::2])
+        C.all_finite(np.zeros(8)[::2])
     with pytest.raises(TypeError, match="argument 3: a float is needed"):
-        kernels.saturate(np.zeros(6), -np.ones(6), np.ones(6), "0.1", np.zeros(6), np.zeros(6))
+        C.saturate(np.zeros(6), -np.ones(6), np.ones(6), "0.1", np.zeros(6), np.zeros(6))
     with pytest.raises(TypeError, match="takes 4 arguments, got 3"):
-        kernels.saturation_loss(np.zeros(6), -np.ones(6), np.ones(6))
+        C.saturation_loss(np.zeros(6), -np.ones(6), np.ones(6))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# The choice of implementation (DRAKE_VSADMIT_KERNELS), in fresh processes.
+
+_BLOCK_COMPILED = "import sys; sys.modules['drake_vsadmit.model._kernels'] = None; "  # as if it were not built
+
+
+def _python(code: str, choice: str | None) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != kernels.KERNELS_ENV}
+    if choice is not None:
+        env[kernels.KERNELS_ENV] = choice
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300,
+                          check=False)  # fmt: skip
+
+
+def test_the_environment_chooses_the_implementation():
+    show = "from drake_vsadmit.model import kernels; kernels.saturate; kernels.all_finite; print(kernels.backend())"
+    assert _python(show, "reference").stdout.split() == ["reference"]
+    if COMPILED is not None:
+        assert _python(show, None).stdout.split() == ["compiled"]
+        assert _python(show, "compiled").stdout.split() == ["compiled"]
+    # Not built: the references, said once, in one line that says how to get the compiled form.
+    proc = _python(_BLOCK_COMPILED + show, None)
+    assert proc.returncode == 0 and proc.stdout.split() == ["reference"], proc.stderr
+    notice = [line for line in proc.stderr.splitlines() if "compiled kernels" in line]
+    assert len(notice) == 1 and "numpy references" in notice[0] and "C compiler" in notice[0], proc.stderr
+    assert _python(_BLOCK_COMPILED + show, "reference").stderr == ""  # asked for: nothing to say
+    # Asked for what cannot be had: one line naming the variable and what is allowed.
+    for choice, words in (("compiled", "not built"), ("fast", "allowed: auto, compiled, reference")):
+        proc = _python(_BLOCK_COMPILED + show, choice)
+        assert proc.returncode != 0
+        assert f"{kernels.KERNELS_ENV}" in proc.stderr and words in proc.stderr, proc.stderr
+
+
+_RUN = (
+    "import sys, numpy as np; from drake_vsadmit.config import Config; "
+    "from drake_vsadmit.running.simulate import run_simulation; from drake_vsadmit.model import kernels; "
+    "r = run_simulation(Config(), duration_s=0.3); np.savez(sys.argv[1], backend=kernels.backend(), **r.timeseries)"
+)
+
+
+@pytest.mark.skipif(COMPILED is None, reason="the compiled kernels are not built")
+def test_a_run_is_the_same_to_the_last_bit_on_both_implementations(tmp_path):
+    runs = {}
+    for choice in ("compiled", "reference"):
+        path = tmp_path / f"{choice}.npz"
+        proc = subprocess.run([sys.executable, "-c", _RUN, str(path)], capture_output=True, text=True, timeout=300,
+                              env=os.environ | {kernels.KERNELS_ENV: choice}, check=False)  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        with np.load(path) as data:
+            runs[choice] = {k: data[k] for k in data.files}
+        assert str(runs[choice].pop("backend")) == choice
+    assert runs["compiled"].keys() == runs["reference"].keys() and len(runs["compiled"]) > 10
+    for key, value in runs["compiled"].items():
+        np.testing.assert_array_equal(value, runs["reference"][key], err_msg=key)
 
 
 def test_a_run_does_not_load_numba():
-    """The kernels are C: a simulation no longer loads numba's LLVM runtime (about 150 MB per process)."""
-    import subprocess
-    import sys
-
+    """The kernels are C or numpy: a simulation loads no LLVM runtime (about 150 MB per process)."""
     code = (
         "import sys; from drake_vsadmit.config import Config; "
         "from drake_vsadmit.running.simulate import run_simulation;"

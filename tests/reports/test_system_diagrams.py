@@ -69,7 +69,7 @@ def test_missing_graphviz_is_a_clear_message(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr("drake_vsadmit.reports.system_diagrams.shutil.which", lambda name: None)
     with pytest.raises(GraphvizMissingError, match="apt-get install graphviz"):
         write_diagrams(tmp_path)
-    assert cli.main(["diagram", "--out", str(tmp_path)]) == 3
+    assert cli.main(["diagram", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "Graphviz" in err and "Traceback" not in err
     # --dot-only works without Graphviz.

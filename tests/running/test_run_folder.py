@@ -126,7 +126,64 @@ def test_fixed_step_runs_say_so(tmp_path):
 def test_result_files_are_written_atomically_and_readable(tmp_path):
     run_case(replace(Config(), **{"simulation.duration_s": 0.02}), tmp_path / "r", plot=False)
     names = sorted(p.name for p in (tmp_path / "r").iterdir())
-    assert names == ["config.yaml", "metrics.json", "timeseries.npz"]  # no temporary file left behind
+    assert names == [".vsadmit-run", "config.yaml", "metrics.json", "timeseries.npz"]  # no temporary file left
     umask = os.umask(0)
     os.umask(umask)
     assert ((tmp_path / "r" / "metrics.json").stat().st_mode & 0o777) == 0o666 & ~umask
+
+
+def _tiny_run(out, *extra: str) -> int:
+    return cli.main(["run", "--duration", "0.01", "--no-plot", "--out", str(out), *extra])
+
+
+def _files(folder) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+def test_overwrite_touches_nothing_when_the_command_is_refused_or_cannot_build(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "run"
+    assert _tiny_run(out) == 0
+    before = _files(out)
+    # Refused after the configuration is read (the analytic camera has no video): exit 2, the run intact.
+    assert _tiny_run(out, "--overwrite", "--camera-video") == 2
+    assert _files(out) == before
+    # A diagram that cannot be built: exit 1, nothing simulated, the run already there left as it was.
+    from drake_vsadmit.running import simulate  # noqa: PLC0415
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("injected: the diagram cannot be built")
+
+    monkeypatch.setattr(simulate, "build_diagram", broken)
+    capsys.readouterr()
+    assert _tiny_run(out, "--overwrite") == 1
+    assert "left as it was" in capsys.readouterr().err
+    assert _files(out) == before
+    # Into a new folder the same failure is kept, with why.
+    assert _tiny_run(tmp_path / "new") == 1
+    failure = load_metrics(tmp_path / "new")["failure"]
+    assert failure["system"] == "build" and "injected" in failure["reason"]
+
+
+def test_overwrite_never_clears_a_folder_that_is_not_ours(tmp_path, capsys):
+    """A user's project folder with its own config.yaml (used as --case), notes and a subfolder is refused."""
+    project = tmp_path / "project"
+    (project / "data").mkdir(parents=True)
+    (project / "config.yaml").write_text("seed: 3\n")
+    (project / "metrics.json").write_text('{"mine": 1}\n')
+    (project / "notes.txt").write_text("mine")
+    (project / "data" / "x.csv").write_text("1,2\n")
+    before = sorted(p.relative_to(project) for p in project.rglob("*"))
+    argv = ["--case", str(project / "config.yaml"), "--overwrite"]
+    assert _tiny_run(project, *argv) == 2
+    assert "--overwrite clears only a run folder" in capsys.readouterr().err
+    assert sorted(p.relative_to(project) for p in project.rglob("*")) == before
+
+
+def test_overwrite_replaces_only_the_files_of_a_run(tmp_path):
+    out = tmp_path / "run"
+    assert _tiny_run(out, "--seed", "1") == 0
+    (out / "my_notes.txt").write_text("kept")
+    (out / "seed1").mkdir()  # a batch's seed folder inside a run folder
+    assert _tiny_run(out, "--overwrite", "--seed", "2") == 0
+    assert load_metrics(out)["seed"] == 2
+    assert (out / "my_notes.txt").read_text() == "kept" and (out / "seed1").is_dir()

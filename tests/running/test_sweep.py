@@ -25,7 +25,7 @@ from drake_vsadmit.analysis.metrics import METRICS
 from drake_vsadmit.config import load_config
 from drake_vsadmit.reports.sweep_figures import plotted_metrics
 from drake_vsadmit.running import sweep
-from drake_vsadmit.running.run_folder import CONFIG_FILE, METRICS_FILE, TIMESERIES_FILE, load_metrics
+from drake_vsadmit.running.run_folder import CONFIG_FILE, METRICS_FILE, RUN_MARKER_FILE, TIMESERIES_FILE, load_metrics
 from drake_vsadmit.running.sweep import (
     FIGURES_DIR,
     RUN_ID_LENGTH,
@@ -102,7 +102,7 @@ def test_each_run_folder_holds_its_configuration_and_metrics(pool_sweep):
     folders = sorted((pool_sweep / RUNS_DIR).iterdir())
     assert sorted(p.name for p in folders) == sorted(df.index)
     for folder in folders:
-        assert sorted(p.name for p in folder.iterdir()) == [CONFIG_FILE, METRICS_FILE]  # no time series by default
+        assert sorted(p.name for p in folder.iterdir()) == [RUN_MARKER_FILE, CONFIG_FILE, METRICS_FILE]  # no timeseries
         text = (folder / CONFIG_FILE).read_text()
         assert folder.name == hashlib.sha256(text.encode()).hexdigest()[:RUN_ID_LENGTH]
         config, metrics, row = load_config(folder / CONFIG_FILE), load_metrics(folder), df.loc[folder.name]

@@ -1,0 +1,142 @@
+"""The command line against real processes: SIGTERM, two writers, closed pipes, read-only folders, exit codes.
+
+Each command here runs for a few control ticks at most, except the one that is stopped by a signal.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_vsadmit import cli
+from drake_vsadmit.files.lock import LOCK_FILE
+
+VSADMIT = [sys.executable, "-m", "drake_vsadmit"]
+TINY_RUN = ["run", "--duration", "0.01", "--no-plot"]
+TINY_SWEEP = "case: 1\ncontrollers: [ltasmc]\nduration_s: 0.01\nseeds: 2\n"
+
+
+def _holds_lock(proc: subprocess.Popen, out: Path, timeout_s: float = 120) -> None:
+    """Wait until ``proc`` holds the lock of ``out`` (its command line is valid; it is building or running)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not (out / LOCK_FILE).is_file():
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+
+
+def test_sigterm_keeps_a_failed_record_and_a_second_writer_is_refused(tmp_path):
+    """A real `vsadmit run` stopped by SIGTERM midway exits 130 with its partial run; while it ran, a second
+    `vsadmit run` into the same --out was refused (exit 2) naming its PID, and touched nothing.  The signal
+    lands while the first is building its diagram or simulating (the second's start-up is the wait): either way
+    the folder says it was interrupted by SIGTERM, with the time series up to then once the simulation began."""
+    out = tmp_path / "run"
+    first = subprocess.Popen([*VSADMIT, "run", "--duration", "20", "--no-plot", "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    _holds_lock(first, out)
+    second = subprocess.run([*VSADMIT, *TINY_RUN, "--out", str(out)], check=False, capture_output=True, text=True,
+                            timeout=120)  # fmt: skip
+    assert second.returncode == 2, second.stderr
+    lines = second.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"is in use by PID {first.pid}" in lines[0] and str(out) in lines[0]
+    assert first.poll() is None  # still running: the refusal did not disturb it
+    first.send_signal(signal.SIGTERM)
+    _, err = first.communicate(timeout=60)
+    assert first.returncode == 130, err
+    assert "SIGTERM" in err and "Traceback" not in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "failed" and metrics["failure"]["reason"].startswith("interrupted (SIGTERM)")
+    assert metrics["failure"]["kind"] in ("KeyboardInterrupt", "Terminated")
+    if (out / "timeseries.npz").is_file():
+        t = np.load(out / "timeseries.npz")["t"]
+        assert t[-1] < 20.0 and metrics["sim_time_s"] < 20.0
+    assert not (out / LOCK_FILE).exists()  # released on the way out
+
+
+def _closed_pipe() -> int:
+    """The write end of a pipe whose reader is gone (what `| head` leaves once it has read its lines)."""
+    read, write = os.pipe()
+    os.close(read)
+    return write
+
+
+def test_closed_stdout_and_stderr_lose_no_result(tmp_path):
+    """`vsadmit run` and `vsadmit sweep` (its progress bar on stderr) with both streams broken: exit 0, every
+    result written."""
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(TINY_SWEEP)
+    for argv, result in (
+        ([*TINY_RUN, "--out", str(tmp_path / "run")], tmp_path / "run" / "metrics.json"),
+        (["sweep", str(spec), "--out", str(tmp_path / "sweep"), "--workers", "1", "--no-plot"],
+         tmp_path / "sweep" / "summary.csv"),
+    ):  # fmt: skip
+        fd = _closed_pipe()
+        try:
+            code = subprocess.run([*VSADMIT, *argv], check=False, stdout=fd, stderr=fd, timeout=180).returncode
+        finally:
+            os.close(fd)
+        assert code == 0, argv
+        assert result.is_file()
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "ok"
+    assert len((tmp_path / "sweep" / "summary.csv").read_text().strip().splitlines()) == 1 + 2
+
+
+def _ok(argv: list[str]) -> bool:
+    return subprocess.run(argv, check=False, capture_output=True).returncode == 0
+
+
+@contextlib.contextmanager
+def _read_only(folder: Path):
+    """``folder`` made read-only for root too: a read-only bind mount onto itself, else the immutable flag."""
+    folder.mkdir(parents=True, exist_ok=True)
+    how = None
+    if _ok(["mount", "--bind", str(folder), str(folder)]):
+        if _ok(["mount", "-o", "remount,bind,ro", str(folder)]):
+            how = "mount"
+        else:
+            _ok(["umount", str(folder)])
+    if how is None and _ok(["chattr", "+i", str(folder)]):
+        how = "chattr"
+    if how is None:
+        pytest.skip("needs a read-only bind mount or chattr +i (root)")
+    try:
+        yield folder
+    finally:
+        _ok(["umount", str(folder)] if how == "mount" else ["chattr", "-i", str(folder)])
+
+
+def test_read_only_output_folders_are_named_with_exit_2(tmp_path, monkeypatch, capsys):
+    (tmp_path / "ro").mkdir()
+    (tmp_path / "ro" / "run").mkdir()
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(TINY_SWEEP)
+    monkeypatch.chdir(tmp_path)
+    cases = [
+        [*TINY_RUN, "--out", "ro/new"],  # a new folder under a read-only one
+        [*TINY_RUN, "--out", "ro/run"],  # an existing empty folder, read-only
+        ["compare", "--case", "1", "--duration", "0.01", "--out", "ro"],
+        ["paper", "--duration", "0.01", "--out", "ro"],
+        ["sweep", str(spec), "--out", "ro/sweep", "--workers", "1"],
+        ["studies", "--out", "ro", "--doc", "ro/studies.md", "--only", "friction"],
+    ]
+    with _read_only(tmp_path / "ro"):
+        for argv in cases:
+            capsys.readouterr()
+            assert cli.main(argv) == 2, argv
+            lines = capsys.readouterr().err.strip().splitlines()
+            assert len(lines) == 1, (argv, lines)
+            assert "ro" in lines[0] and ("Read-only file system" in lines[0] or "not permitted" in lines[0]), lines
+
+
+def test_exit_codes_are_written_in_the_readme():
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    for code in cli.EXIT_CODES:
+        assert f"| {code} |" in readme
