@@ -10,7 +10,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from drake_vsadmit.config import Config
+from drake_vsadmit.config import CONTROLLERS, Config
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:gray")
 
@@ -142,7 +142,7 @@ def _save(fig, path: Path) -> Path:
 # The paper's figures across runs (``vsadmit paper``); each takes time series dictionaries by controller.
 
 PAPER_ORDER = ("ltasmc", "asmc", "pvfc")
-LABELS = {"ltasmc": "LTASMC", "ltasmc-noadm": "LTASMC w/o ADM", "asmc": "ASMC", "pvfc": "PVFC"}
+LABELS = {name: choice.label for name, choice in CONTROLLERS.items()}
 
 
 def load_timeseries(path: Path) -> dict[str, np.ndarray]:

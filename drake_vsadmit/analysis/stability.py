@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_vsadmit.analysis.metrics import STEADY_WINDOW_S
 from drake_vsadmit.config import Config
 from drake_vsadmit.files.atomic import json_safe
 from drake_vsadmit.model.robot import ArmModel
@@ -70,7 +71,7 @@ from drake_vsadmit.model.robot import ArmModel
 LEAKAGE_CONTROLLERS = ("ltasmc", "ltasmc-noadm")
 #: Default evaluation stride of the arm model: a 20 s run at 1 kHz takes 4000 evaluations instead of 20000.
 DEFAULT_STRIDE = 5
-DEFAULT_WINDOW_S = (5.0, 20.0)
+DEFAULT_WINDOW_S = STEADY_WINDOW_S
 #: Start of the "after the t = 3 s transient" sample set [s].
 AFTER_TRANSIENT_S = 3.5
 

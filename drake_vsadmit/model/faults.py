@@ -13,7 +13,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_vsadmit.config import Config
 from drake_vsadmit.model.noise import FAULT_STREAM, SeededNoise
+
+
+def camera_can_fail(config: Config) -> bool:
+    """Whether the configured camera can be late, drop frames or lose features: then the controllers get the
+    camera-loss inputs ``valid`` and ``frame_time_s`` (the paper's camera never fails, and its controllers do
+    not pay for inputs they would not use).  The one test of it, for the cell and the controllers."""
+    f = config.faults
+    return bool(config.camera.latency_s > 0 or f.camera_drop_probability > 0 or f.camera_outages_s or f.occlusions)
 
 
 @dataclass(frozen=True)

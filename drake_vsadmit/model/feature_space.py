@@ -50,18 +50,20 @@ class CameraLossPolicy:
     law with the first fresh frame that has enough features.
     """
 
-    timeout_s: float = 0.1
-    min_features: int = 3
-    kp_per_s2: float = 50.0
-    kd_per_s: float = 15.0
-
-    @classmethod
-    def matching(cls, lam: float, phi: float, timeout_s: float, min_features: int) -> CameraLossPolicy:
-        """The hold PD with the feature loop's own poles -λ and -φ: kp = λ φ, kd = λ + φ."""
-        return cls(timeout_s, min_features, lam * phi, lam + phi)
+    timeout_s: float
+    min_features: int
+    kp_per_s2: float
+    kd_per_s: float
 
     def lost(self, age_s: float, valid: np.ndarray) -> bool:
         return bool(age_s > self.timeout_s or np.count_nonzero(valid > 0.5) < self.min_features)
+
+
+def sliding_hold_gains(lambda_: np.ndarray, phi: np.ndarray) -> tuple[float, float]:
+    """(kp [1/s²], kd [1/s]) of the camera-loss hold PD of a sliding-mode controller: the poles -λ and -φ of its
+    feature loop (the slowest of each), kp = λ φ and kd = λ + φ."""
+    lam, ph = float(np.min(lambda_)), float(np.min(phi))
+    return lam * ph, lam + ph
 
 
 def valid_rows(valid: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydrake.multibody.math import SpatialAcceleration
 
+from drake_vsadmit.config import ASMC_LAWS
 from drake_vsadmit.model.feature_space import feature_space_pinv_solve
 
 if TYPE_CHECKING:
@@ -68,7 +69,8 @@ ADM_LAYOUT = Layout("a1", "c12", "g1", "a2", "g2", "minus_h1")
 #: The admittance's state (``admittance_step``): [e_p, ė_p, ∫e_f, mean ë_p over the last period].
 ADMITTANCE_LAYOUT = Layout("e", "e_dot", "integral", "e_ddot")
 
-ADAPTIVE_LAWS = ("leakage", "integral", "static")
+#: The sliding-mode controllers' adaptive laws: LTASMC's leakage law (34) and the ASMC baseline's.
+ADAPTIVE_LAWS = ("leakage", *ASMC_LAWS)
 #: The codes of ADAPTIVE_LAWS that the compiled kernels take.
 LAW_CODES = {name: i for i, name in enumerate(ADAPTIVE_LAWS)}
 LAW_LEAKAGE, LAW_INTEGRAL, LAW_STATIC = (LAW_CODES[n] for n in ADAPTIVE_LAWS)

@@ -19,7 +19,7 @@ import numpy as np
 
 from drake_vsadmit.analysis.metrics import FORCE_TOLERANCE_FRACTION, STEADY_WINDOW_S
 from drake_vsadmit.analysis.statistics import Summary, summarize
-from drake_vsadmit.config import Config
+from drake_vsadmit.config import CONTROLLERS, Config
 from drake_vsadmit.running.paper_suite import PAPER_CONTROLLERS
 
 #: The paper's reported values, by (case, controller) -> metric -> value (Section 5.4).
@@ -49,7 +49,7 @@ PAPER_VALUES: dict[tuple[str, str], dict[str, float]] = {
 #: The abstract's one number: LTASMC improves path following and force precision by 50 % over the baselines.
 PAPER_ABSTRACT_IMPROVEMENT = 0.5
 
-CONTROLLER_NAMES = {"ltasmc": "LTASMC", "ltasmc-noadm": "LTASMC w/o ADM", "asmc": "ASMC", "pvfc": "PVFC"}
+CONTROLLER_NAMES = {name: choice.label for name, choice in CONTROLLERS.items()}
 
 #: A run group and a controller: the key of :func:`drake_vsadmit.running.paper_suite.group_metrics`.
 Run = tuple[str, str]

@@ -16,7 +16,8 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_vsadmit.config import CONTROLLERS, Config, ControllerChoice
-from drake_vsadmit.model.feature_space import CameraLossPolicy
+from drake_vsadmit.model.faults import camera_can_fail
+from drake_vsadmit.model.feature_space import CameraLossPolicy, sliding_hold_gains
 from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.systems import ASMC, LTASMC, PVFC
 
@@ -29,14 +30,6 @@ ControllerFactory = Callable[[Config, ArmModel, np.ndarray, bool], LeafSystem]
 def _adm_rates(config: Config, uses_adm: bool) -> dict[str, list[float] | None]:
     adm = config.auxiliary_dynamics
     return {"h1": adm.h1, "h2": adm.h2} if uses_adm else {"h1": None, "h2": None}
-
-
-def camera_can_fail(config: Config) -> bool:
-    """Whether the configured camera can be late, drop frames or lose features (then the controllers get the
-    camera-loss inputs ``valid`` and ``frame_time_s``; the paper's camera never fails, and its controllers do
-    not pay for inputs they would not use)."""
-    f = config.faults
-    return bool(config.camera.latency_s > 0 or f.camera_drop_probability > 0 or f.camera_outages_s or f.occlusions)
 
 
 def _camera_loss(config: Config, kp: float, kd: float) -> CameraLossPolicy | None:
@@ -52,9 +45,7 @@ def _camera_loss(config: Config, kp: float, kd: float) -> CameraLossPolicy | Non
 
 
 def _sliding_loss(config: Config, lambda_: list[float], phi: list[float]) -> CameraLossPolicy | None:
-    # The hold PD with the feature loop's own nominal poles -λ, -φ.
-    lam, ph = min(lambda_), min(phi)
-    return _camera_loss(config, lam * ph, lam + ph)
+    return _camera_loss(config, *sliding_hold_gains(lambda_, phi))
 
 
 def _ltasmc(config: Config, model: ArmModel, n_W: np.ndarray, uses_adm: bool) -> LeafSystem:

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 
 from drake_vsadmit.config import TrajectoryConfig
 from drake_vsadmit.geometry.camera import PinholeIntrinsics
@@ -63,39 +64,50 @@ class DesiredTrajectory(LeafSystem):
         # desired_tool_position and features_of_translating_camera, compiled; their parameters packed once.
         self._path = pack_path(cfg)
         self._camera = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
-        # The outputs are a function of time alone: every port of one instant reads one evaluation, memoized by
-        # its time (exact: the time is the whole key), [p_d, ṗ_d, p̈_d, s_d, ṡ_d, s̈_d, Z_d].
-        self._values = [np.empty(3), np.empty(3), np.empty(3), np.empty(m), np.empty(m), np.empty(m), np.empty(m // 2)]
-        self._values_t = np.nan
-        ticket = {self.time_ticket()}
+        # The outputs are a function of time alone: one cache entry, computed once per time and sliced by the
+        # ports, holds [p_d; ṗ_d; p̈_d; s_d; ṡ_d; s̈_d; Z_d].
+        ends = np.cumsum([0, 3, 3, 3, m, m, m, m // 2])
+        self._slices = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:], strict=True)]
+        size = int(ends[-1])
+        self._values = self.DeclareCacheEntry(
+            "desired values [p_d; p_d_dot; p_d_ddot; s_d; s_d_dot; s_d_ddot; Z_d]",
+            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(size)), calc=self._calc_values),
+            prerequisites_of_calc={self.time_ticket()},
+        )
+        deps = {self._values.ticket()}
         for i, name in enumerate(("p_d", "p_d_dot", "p_d_ddot")):
-            self.DeclareVectorOutputPort(name, 3, self._make_calc(i), prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("F_d", 1, self._calc_force, prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort(name, 3, self._make_calc(i), prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("F_d", 1, self._calc_force, prerequisites_of_calc={self.time_ticket()})
         for i, name in enumerate(("s_d", "s_d_dot", "s_d_ddot")):
-            self.DeclareVectorOutputPort(name, m, self._make_calc(3 + i), prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("Z_d", m // 2, self._make_calc(6), prerequisites_of_calc=ticket)
+            self.DeclareVectorOutputPort(name, m, self._make_calc(3 + i), prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("Z_d", m // 2, self._make_calc(6), prerequisites_of_calc=deps)
 
     @property
     def R_WC(self) -> np.ndarray:
         """The camera orientation held along the task."""
         return self._R_WC
 
-    def _evaluate(self, t: float) -> list[np.ndarray]:
-        if t != self._values_t:
-            p, v, a, s, sd, sdd, Z = self._values
-            kernels.desired_tool_position(t, self._path, p, v, a)
-            kernels.translating_camera_features(self._R_WC, p + self._p_TC_W, v, a, self._p_WA, *self._camera, s, sd,
-                                                sdd, Z)  # fmt: skip
-            self._values_t = t
-        return self._values
+    def _fill(self, t: float, out: np.ndarray) -> None:
+        """[p_d; ṗ_d; p̈_d; s_d; ṡ_d; s̈_d; Z_d] at time t into ``out`` (a pure function of t)."""
+        p, v, a, s, sd, sdd, Z = (out[rows] for rows in self._slices)
+        kernels.desired_tool_position(t, self._path, p, v, a)
+        kernels.translating_camera_features(self._R_WC, p + self._p_TC_W, v, a, self._p_WA, *self._camera, s, sd,
+                                            sdd, Z)  # fmt: skip
+
+    def _calc_values(self, context: Context, value: AbstractValue) -> None:
+        self._fill(context.get_time(), value.get_mutable_value())
 
     def features_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """s_d, ṡ_d, s̈_d, Z_d at time t (what the ports output)."""
-        return tuple(x.copy() for x in self._evaluate(float(t))[3:])
+        out = np.zeros(self._slices[-1].stop)
+        self._fill(float(t), out)
+        return tuple(out[rows].copy() for rows in self._slices[3:])
 
     def _make_calc(self, i: int):
+        rows = self._slices[i]
+
         def calc(context: Context, output: BasicVector) -> None:
-            output.SetFromVector(self._evaluate(context.get_time())[i])
+            output.SetFromVector(self._values.Eval(context)[rows])
 
         return calc
 

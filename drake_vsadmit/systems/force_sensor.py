@@ -116,10 +116,6 @@ class ForceSensor(LeafSystem):
         contact_normal_force, compiled."""
         return self._read(context)[0]
 
-    def tangential_force(self, context: Context) -> float:
-        """|f_contact - (n · f_contact) n| [N]: the contact force along the plane (friction), noise-free."""
-        return self._read(context)[1]
-
     def _read(self, context: Context) -> tuple[float, float]:
         """F_n and F_t from one contact-force evaluation (the four plant inputs read once)."""
         f = self._f_buf
