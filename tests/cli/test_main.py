@@ -137,6 +137,6 @@ def test_read_only_output_folders_are_named_with_exit_2(tmp_path, monkeypatch, c
 
 
 def test_exit_codes_are_written_in_the_readme():
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     for code in cli.EXIT_CODES:
         assert f"| {code} |" in readme

@@ -1,0 +1,44 @@
+"""What every subcommand's parser is made of: the parser class whose errors are one line, and argparse types
+for the numbers flags take."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with its errors as one line and exit code 2 (like every other bad input)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: {message}\n")
+
+
+def number(kind: type, minimum: float, strict: bool) -> Callable[[str], object]:
+    """An argparse type: a number of ``kind`` > minimum (strict) or >= minimum, finite."""
+    allowed = f"{'an integer' if kind is int else 'a number'} {'>' if strict else '>='} {minimum:g}"
+
+    def parse(text: str) -> object:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed}") from None
+        if not (math.isfinite(value) and (value > minimum if strict else value >= minimum)):
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed}")
+        return value
+
+    parse.__name__ = allowed  # what argparse names in "invalid <type> value"
+    return parse
+
+
+#: A finite number > 0 (durations, rates, ratios).
+POSITIVE = number(float, 0.0, strict=True)
+#: An integer >= 1 (seeds per controller, worker processes).
+COUNT = number(int, 1, strict=False)
+#: An integer >= 0 (a seed).
+NATURAL = number(int, 0, strict=False)
+
+#: What ``build_parser`` hands each subcommand's ``add_*_parser``: the subparsers of ``vsadmit`` and the parent
+#: parser of the flags every subcommand has (``--debug``).
+Subparsers = argparse._SubParsersAction  # noqa: SLF001 (argparse has no public name for it)
