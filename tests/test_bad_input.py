@@ -190,6 +190,7 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("unknown top-level key", lambda tmp: _case(tmp, "controler: ltasmc\n"), 2, "unknown configuration field con"),
     ("section as list", lambda tmp: _case(tmp, "admittance: [1, 2]\n"), 2, "admittance = [1, 2]; allowed: a mapping"),
     ("missing case", _argv(*OK_RUN, "--case", "nine"), 2, "unknown case 'nine'"),
+    ("endless case file", _argv(*OK_RUN, "--case", "/dev/zero"), 2, "'/dev/zero': larger than 1 MiB"),
     # -- output folders
     ("out is a file", lambda tmp: [*OK_RUN, "--out", _file(tmp, "f.txt", "x")], 2, "it is a file"),
     ("out not empty", _non_empty_out, 2, "the folder is not empty"),

@@ -30,6 +30,11 @@ MAX_LOGGED_TICKS = 10**6
 #: The most samples any periodic block (camera, force sensor, admittance) takes in one run: each is a Python
 #: event, about 10 µs, so 10**7 is minutes of events beyond the simulation itself.
 MAX_SAMPLES_PER_RUN = 10**7
+#: The most integrator steps a run may be made to take (simulation.duration_s / simulator.max_step_size): each
+#: costs tens of µs, so 10**7 is minutes.
+MAX_INTEGRATOR_STEPS = 10**7
+#: The longest wall time simulator.target_realtime_rate may pace a run to (duration_s / rate) [s]: one day.
+MAX_PACED_WALL_TIME_S = 86400.0
 #: The most camera frames in flight (camera.latency_s / camera.sample_period_s): the latency ring holds one row
 #: of about 20 numbers per frame in the discrete state, copied with every context, so 10**5 is about 16 MB a copy.
 MAX_FRAMES_IN_FLIGHT = 10**5
@@ -154,6 +159,22 @@ class Config:
                 f"at most {MAX_SAMPLES_PER_RUN:,} samples in the run of simulation.duration_s = {duration:g} s "
                 f"(a period >= {duration / MAX_SAMPLES_PER_RUN:.3g} s)",
             )
+        sim = self.simulation.simulator
+        require(
+            duration / sim.max_step_size <= MAX_INTEGRATOR_STEPS,
+            "simulation.simulator.max_step_size",
+            sim.max_step_size,
+            f"at most {MAX_INTEGRATOR_STEPS:,} steps in the run of simulation.duration_s = {duration:g} s (a step >= "
+            f"{duration / MAX_INTEGRATOR_STEPS:.3g} s)",
+        )
+        rate = sim.target_realtime_rate
+        require(
+            rate == 0 or duration / rate <= MAX_PACED_WALL_TIME_S,
+            "simulation.simulator.target_realtime_rate",
+            rate,
+            f"0 (as fast as possible) or a pace of at most {MAX_PACED_WALL_TIME_S:g} s of wall time for the run "
+            f"(a rate >= {duration / MAX_PACED_WALL_TIME_S:.3g})",
+        )
         latency = self.camera.latency_s
         require(
             latency < duration,

@@ -34,12 +34,23 @@ def case_path(case: str | int) -> Path:
     )
 
 
+#: The largest case file read [bytes]: a configuration is a few kB; a device such as /dev/zero never ends.
+MAX_CASE_FILE_BYTES = 1 << 20
+
+
 def _read_case_text(filename: str | Path) -> str:
     path = Path(filename)
     if path.is_dir():
         raise ConfigError(f"invalid configuration file {str(path)!r}: it is a directory; allowed: a YAML file")
     try:
-        return path.read_text(encoding="utf-8")
+        with path.open("rb") as f:
+            data = f.read(MAX_CASE_FILE_BYTES + 1)
+        if len(data) > MAX_CASE_FILE_BYTES:
+            raise ConfigError(
+                f"invalid configuration file {str(path)!r}: larger than {MAX_CASE_FILE_BYTES >> 20} MiB; allowed: a "
+                "YAML file of a configuration"
+            )
+        return data.decode("utf-8")
     except FileNotFoundError:
         raise ConfigError(f"invalid configuration file {str(path)!r}: no such file") from None
     except UnicodeDecodeError:

@@ -159,3 +159,17 @@ def test_the_size_limits_leave_the_studies_and_long_runs_alone():
     replace(Config(), **{"camera.latency_s": 0.066, "camera.sample_period_s": 0.0333333})  # the latency study
     replace(Config(), **{"simulation.duration_s": 1000.0})  # exactly 10**6 ticks at 1 kHz
     replace(Config(), **{"camera.latency_s": 100.0, "simulation.duration_s": 200.0})  # exactly 10**5 frames
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"simulation.simulator.max_step_size": 1e-12}, "max_step_size = 1e-12; allowed: at most 10,000,000 steps"),
+        ({"simulation.simulator.target_realtime_rate": 1e-6}, "target_realtime_rate = 1e-06; allowed: 0 (as fast"),
+    ],
+)
+def test_a_simulator_that_would_run_for_days_is_refused(changes, message):
+    from drake_vsadmit.config import replace  # noqa: PLC0415
+
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+        replace(Config(), **changes)
