@@ -10,7 +10,7 @@ Pixel convention (the project's, :mod:`drake_vsadmit.geometry.camera`): the imag
 in (u, v); pixel (row i, column j) covers [j, j + 1) x [i, i + 1), so its centre is at
 (u, v) = (j + 0.5, i + 0.5) and the principal point (512, 512) of a 1024² image is the image centre.
 Drake's RenderEngineVtk renders with exactly this convention when CameraInfo gets (c_x, c_y) unchanged
-(measured in tests/test_rendered_camera.py; CameraInfo's documentation says the first pixel's centre is
+(measured in tests/station/test_rendered_camera.py; CameraInfo's documentation says the first pixel's centre is
 u = 0, which the renderer does not do).
 
 The colour test: the renderer shades a sphere from full colour to nearly black at its rim and blends
@@ -19,9 +19,8 @@ rim closer to the centre than the bright side and biases the centroid (0.3 px me
 the default test fits each pixel as background + shaded marker colour and thresholds the coverage, which
 is independent of the shading.
 
-Spheres: the image of a sphere is an ellipse whose centre is *not* the projection of the sphere's centre
-(:func:`sphere_image_ellipse`, :func:`correct_sphere_bias`).  The depth image sees the sphere's front
-surface, not its centre (:func:`sphere_center_depth`).
+The maths of a sphere's image (its ellipse, the bias of its centroid, the depth of its centre) is in
+:mod:`drake_vsadmit.geometry.sphere_image`.
 """
 
 from __future__ import annotations
@@ -284,86 +283,29 @@ def detect_markers(
         raise ValueError(f"expected an (H, W, 3) or (H, W, 4) uint8 image, got {img.dtype} {img.shape}")
     cols = _check_colors(colors_rgb, th)
     n = len(cols)
-    H, W = img.shape[:2]
+    shape = img.shape[:2]
     idx, member, dark = _memberships(img, cols, th)
     multi = member.sum(axis=0) > 1  # pixels that pass more than one marker's test
-    dark_rows, dark_cols = np.divmod(idx[dark], W)
-    pad = 3 if len(dark_rows) else 0  # how far outside its coloured pixels a blob's dark rim may reach
-    structure = np.ones((3, 3), dtype=bool)
-
+    dark_pixels = np.divmod(idx[dark], shape[1])
     centroids = np.full((n, 2), np.nan)
     counts = np.zeros(n, dtype=int)
     ncomp = np.zeros(n, dtype=int)
-    status = ["ok"] * n
+    status = ["missing"] * n
     pixels: list[tuple[np.ndarray, np.ndarray] | None] = [None] * n
     for k in range(n):
         sel = member[k]
         if np.count_nonzero(sel) < th.min_component_px:
-            status[k] = "missing"
             continue
-        rows, cols_ = np.divmod(idx[sel], W)
-        # Label inside this colour's bounding box (grown by pad) only: cheap when the marker is one blob.
-        r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad, H - 1)
-        c0, c1 = max(cols_.min() - pad, 0), min(cols_.max() + pad, W - 1)
-        canvas = np.zeros((r1 - r0 + 1, c1 - c0 + 1), dtype=bool)
-        canvas[rows - r0, cols_ - c0] = True
-        inside = (dark_rows >= r0) & (dark_rows <= r1) & (dark_cols >= c0) & (dark_cols <= c1)
-        canvas[dark_rows[inside] - r0, dark_cols[inside] - c0] = True
-        labels, num = ndimage.label(canvas, structure=structure)
-        lab = labels[rows - r0, cols_ - c0]
-        colored = np.bincount(lab, minlength=num + 1)[1:]  # coloured pixels per component
-        sizeable = np.flatnonzero(colored >= th.min_component_px)
-        ncomp[k] = len(sizeable)
-        if len(sizeable) == 0:
-            status[k] = "missing"
+        blob = _largest_blob(np.divmod(idx[sel], shape[1]), multi[sel], dark_pixels, shape, th)
+        ncomp[k] = blob.num_sizeable
+        if blob.num_sizeable == 0:
             continue
-        best = int(sizeable[np.argmax(colored[sizeable])]) + 1
-        br, bc = np.nonzero(labels == best)
-        pr, pc = br + r0, bc + c0
-        pixels[k] = (pr, pc)
-        counts[k] = len(pr)
-        n_colored = int(colored[best - 1])
-        centroids[k] = (pc.mean() + 0.5, pr.mean() + 0.5)
-        touches_pad = pad > 0 and (
-            (br.min() == 0 and r0 > 0)
-            or (bc.min() == 0 and c0 > 0)
-            or (br.max() == r1 - r0 and r1 < H - 1)
-            or (bc.max() == c1 - c0 and c1 < W - 1)
-        )
+        pixels[k] = (blob.rows, blob.cols)
+        counts[k] = len(blob.rows)
+        centroids[k] = (blob.cols.mean() + 0.5, blob.rows.mean() + 0.5)
         expected = None if expected_area_px is None else float(expected_area_px[k])
-        if len(sizeable) > 1:
-            status[k] = "split"
-        elif (
-            np.count_nonzero(multi[sel][lab == best]) > th.max_ambiguous_fraction * n_colored
-            or counts[k] - n_colored > th.max_dark_fraction * counts[k]
-            or touches_pad
-            or (expected is not None and counts[k] * th.min_area_fraction > expected)
-        ):
-            status[k] = "ambiguous"
-        elif pr.min() == 0 or pc.min() == 0 or pr.max() == H - 1 or pc.max() == W - 1:
-            status[k] = "truncated"
-        elif expected is not None and counts[k] < th.min_area_fraction * expected:
-            status[k] = "partial"
-
-    # Markers whose components touch (they overlap in the image) cannot be told apart.
-    m = th.touch_margin_px
-    for a in range(n):
-        for b in range(a + 1, n):
-            if pixels[a] is None or pixels[b] is None:
-                continue
-            (ar, ac), (br_, bc_) = pixels[a], pixels[b]
-            if (
-                ar.min() > br_.max() + m
-                or br_.min() > ar.max() + m
-                or ac.min() > bc_.max() + m
-                or bc_.min() > ac.max() + m
-            ):
-                continue
-            if _components_touch(pixels[a], pixels[b], m):
-                for k in (a, b):
-                    if status[k] == "ok":
-                        status[k] = "ambiguous"
-
+        status[k] = _blob_status(blob, shape, th, expected)
+    _mark_touching(pixels, status, th.touch_margin_px)
     valid = np.array([s == "ok" for s in status], dtype=bool)
     centroids[~valid] = np.nan
     return MarkerDetections(
@@ -374,6 +316,104 @@ def detect_markers(
         num_components=ncomp,
         pixels=tuple(pixels),
     )
+
+
+@dataclass(frozen=True)
+class _Blob:
+    """A marker's largest sizeable component (rows, cols of its pixels, dark rim included) and what its
+    status depends on."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    #: Components of the marker's mask with at least min_component_px coloured pixels (0: no blob).
+    num_sizeable: int
+    #: Its pixels that pass the marker's colour test, and of those, the ones that pass another marker's too.
+    num_colored: int = 0
+    num_multi: int = 0
+    #: It reaches the edge of the window it was labelled in: it goes on beyond, merged with something dark.
+    touches_window_edge: bool = False
+
+
+def _largest_blob(
+    colored: tuple[np.ndarray, np.ndarray],
+    multi: np.ndarray,
+    dark: tuple[np.ndarray, np.ndarray],
+    shape: tuple[int, int],
+    th: SegmentationThresholds,
+) -> _Blob:
+    """The largest sizeable component of a marker's coloured pixels ``colored`` (rows, cols) and the dark pixels
+    ``dark`` next to them; ``multi`` flags the coloured pixels that pass another marker's test too."""
+    rows, cols = colored
+    dark_rows, dark_cols = dark
+    H, W = shape
+    pad = 3 if len(dark_rows) else 0  # how far outside its coloured pixels a blob's dark rim may reach
+    # Label inside this colour's bounding box (grown by pad) only: cheap when the marker is one blob.
+    r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad, H - 1)
+    c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad, W - 1)
+    canvas = np.zeros((r1 - r0 + 1, c1 - c0 + 1), dtype=bool)
+    canvas[rows - r0, cols - c0] = True
+    inside = (dark_rows >= r0) & (dark_rows <= r1) & (dark_cols >= c0) & (dark_cols <= c1)
+    canvas[dark_rows[inside] - r0, dark_cols[inside] - c0] = True
+    labels, num = ndimage.label(canvas, structure=np.ones((3, 3), dtype=bool))
+    lab = labels[rows - r0, cols - c0]
+    colored_per_label = np.bincount(lab, minlength=num + 1)[1:]
+    sizeable = np.flatnonzero(colored_per_label >= th.min_component_px)
+    if len(sizeable) == 0:
+        return _Blob(rows=rows[:0], cols=cols[:0], num_sizeable=0)
+    best = int(sizeable[np.argmax(colored_per_label[sizeable])]) + 1
+    br, bc = np.nonzero(labels == best)
+    touches = pad > 0 and (
+        (br.min() == 0 and r0 > 0)
+        or (bc.min() == 0 and c0 > 0)
+        or (br.max() == r1 - r0 and r1 < H - 1)
+        or (bc.max() == c1 - c0 and c1 < W - 1)
+    )
+    return _Blob(
+        rows=br + r0,
+        cols=bc + c0,
+        num_sizeable=len(sizeable),
+        num_colored=int(colored_per_label[best - 1]),
+        num_multi=int(np.count_nonzero(multi[lab == best])),
+        touches_window_edge=bool(touches),
+    )
+
+
+def _blob_status(blob: _Blob, shape: tuple[int, int], th: SegmentationThresholds, expected: float | None) -> str:
+    """The status (:data:`STATUSES`) of a marker whose largest sizeable component is ``blob``."""
+    count = len(blob.rows)
+    H, W = shape
+    if blob.num_sizeable > 1:
+        return "split"
+    if (
+        blob.num_multi > th.max_ambiguous_fraction * blob.num_colored
+        or count - blob.num_colored > th.max_dark_fraction * count
+        or blob.touches_window_edge
+        or (expected is not None and count * th.min_area_fraction > expected)
+    ):
+        return "ambiguous"
+    if blob.rows.min() == 0 or blob.cols.min() == 0 or blob.rows.max() == H - 1 or blob.cols.max() == W - 1:
+        return "truncated"
+    if expected is not None and count < th.min_area_fraction * expected:
+        return "partial"
+    return "ok"
+
+
+def _mark_touching(pixels: list, status: list[str], margin: int) -> None:
+    """Markers whose components come within ``margin`` px of each other overlap in the image and cannot be told
+    apart: "ok" ones become "ambiguous" (in place)."""
+    for a in range(len(pixels)):
+        for b in range(a + 1, len(pixels)):
+            if pixels[a] is None or pixels[b] is None:
+                continue
+            (ar, ac), (br, bc) = pixels[a], pixels[b]
+            if ar.min() > br.max() + margin or br.min() > ar.max() + margin:
+                continue
+            if ac.min() > bc.max() + margin or bc.min() > ac.max() + margin:
+                continue
+            if _components_touch(pixels[a], pixels[b], margin):
+                for k in (a, b):
+                    if status[k] == "ok":
+                        status[k] = "ambiguous"
 
 
 def _components_touch(pa: tuple[np.ndarray, np.ndarray], pb: tuple[np.ndarray, np.ndarray], margin: int) -> bool:
@@ -448,114 +488,3 @@ def depth_at(
         return float("nan")
     a, b = u - j0, v - i0
     return float((1 - b) * ((1 - a) * q[0, 0] + a * q[0, 1]) + b * ((1 - a) * q[1, 0] + a * q[1, 1]))
-
-
-def sphere_center_depth(
-    z_surface: np.ndarray, uv: np.ndarray, radius_m: float, intrinsics: PinholeIntrinsics
-) -> np.ndarray:
-    """Depth Z [m] of a sphere's centre from the depth z_surface of its front surface seen at uv (N, 2).
-
-    The ray through the image of the centre meets the sphere at distance D - R from the camera (D the
-    centre's distance), so z_surface = (D - R) d_z and Z = D d_z = z_surface + R d_z, with
-    d_z = 1 / sqrt(1 + x² + y²) the ray's z component at normalised (x, y).  Exact for uv on that ray.
-    """
-    uv = np.asarray(uv, dtype=float).reshape(-1, 2)
-    f = intrinsics.focal_length_px
-    x = (uv[:, 0] - intrinsics.cx_px) / f
-    y = (uv[:, 1] - intrinsics.cy_px) / f
-    return np.asarray(z_surface, dtype=float) + radius_m / np.sqrt(1.0 + x * x + y * y)
-
-
-# ----------------------------------------------------------------------------------------------------------
-# The image of a sphere
-
-
-@dataclass(frozen=True)
-class SphereImage:
-    """The ellipse that a sphere projects to (N rows): centre (u, v) [px], semi-axes [px], area [px²]."""
-
-    center_px: np.ndarray
-    semi_major_px: np.ndarray
-    semi_minor_px: np.ndarray
-    area_px2: np.ndarray
-
-
-def sphere_image_ellipse(p_C: np.ndarray, radius_m: float, intrinsics: PinholeIntrinsics) -> SphereImage:
-    """Exact image of spheres of radius R centred at p_C (N x 3, camera frame, in front of the camera).
-
-    The silhouette is the cone from the camera centre tangent to the sphere: axis along p_C, half-angle
-    α with sin α = R / D, D = |p_C|; its axis makes the angle θ with the optical axis.  Cutting the cone with
-    the normalised image plane z = 1 gives an ellipse symmetric about the radial line through the
-    projection of the centre (tan θ from the principal point), with centre, semi-axes and area
-
-        r_e = sin θ cos θ / (cos²α - sin²θ),   a = sin α cos α / (cos²α - sin²θ),
-        b = sin α / sqrt(cos²α - sin²θ),          area = π a b  (times f² in pixels).
-
-    So the ellipse centre lies *farther* from the principal point than the projection of the centre,
-    r_e - tan θ ≈ α² tan θ / cos²θ: the perspective bias of a sphere's centroid.
-    """
-    p = np.asarray(p_C, dtype=float).reshape(-1, 3)
-    f = intrinsics.focal_length_px
-    D = np.linalg.norm(p, axis=1)
-    sa = radius_m / D
-    ca2 = 1.0 - sa * sa
-    rho = np.hypot(p[:, 0], p[:, 1])
-    st2 = (rho / D) ** 2
-    den = ca2 - st2
-    if np.any(den <= 0) or np.any(p[:, 2] <= 0):
-        raise ValueError("sphere_image_ellipse: a sphere is behind the camera or its image is not an ellipse")
-    r_e = (rho / D) * (p[:, 2] / D) / den
-    safe = np.where(rho > 0, rho, 1.0)
-    dirx = np.where(rho > 0, p[:, 0] / safe, 0.0)
-    diry = np.where(rho > 0, p[:, 1] / safe, 0.0)
-    center = np.column_stack((f * r_e * dirx + intrinsics.cx_px, f * r_e * diry + intrinsics.cy_px))
-    a = sa * np.sqrt(ca2) / den
-    b = sa / np.sqrt(den)
-    return SphereImage(center_px=center, semi_major_px=f * a, semi_minor_px=f * b, area_px2=np.pi * f * f * a * b)
-
-
-def sphere_bias_px(p_C: np.ndarray, radius_m: float, intrinsics: PinholeIntrinsics) -> np.ndarray:
-    """(N, 2) ellipse centre minus projection of the centre [px]: what a perfect centroid is off by."""
-    p = np.asarray(p_C, dtype=float).reshape(-1, 3)
-    f = intrinsics.focal_length_px
-    proj = np.column_stack((f * p[:, 0] / p[:, 2] + intrinsics.cx_px, f * p[:, 1] / p[:, 2] + intrinsics.cy_px))
-    return sphere_image_ellipse(p, radius_m, intrinsics).center_px - proj
-
-
-def correct_sphere_bias(
-    centroids_px: np.ndarray, Z_m: np.ndarray, radius_m: float, intrinsics: PinholeIntrinsics
-) -> np.ndarray:
-    """Projection of the sphere centres (N, 2) [px] from measured ellipse centres and the centres' depths Z.
-
-    Inverts :func:`sphere_image_ellipse`: with t = tan θ and r_e the centroid's normalised distance from
-    the principal point, r_e = t / (cos²α - t² sin²α), so t = 2 r_e cos²α / (1 + sqrt(1 + 4 r_e² sin²α cos²α)),
-    along the same radial line.  sin α = R / D with D = Z sqrt(1 + t²), so t is iterated (twice is
-    plenty: the dependence on t is second order).  NaN rows stay NaN.
-    """
-    c = np.asarray(centroids_px, dtype=float).reshape(-1, 2)
-    Z = np.asarray(Z_m, dtype=float).reshape(-1)
-    f = intrinsics.focal_length_px
-    x = (c - (intrinsics.cx_px, intrinsics.cy_px)) / f
-    r_e = np.hypot(x[:, 0], x[:, 1])
-    t = r_e.copy()
-    for _ in range(3):
-        sa2 = (radius_m / (Z * np.sqrt(1.0 + t * t))) ** 2
-        ca2 = 1.0 - sa2
-        t = 2.0 * r_e * ca2 / (1.0 + np.sqrt(1.0 + 4.0 * r_e * r_e * sa2 * ca2))
-    scale = np.where(r_e > 0, t / np.where(r_e > 0, r_e, 1.0), 1.0)
-    return x * scale[:, None] * f + (intrinsics.cx_px, intrinsics.cy_px)
-
-
-def expected_sphere_area_px(
-    centers_px: np.ndarray, Z_m: np.ndarray, radius_m: float, intrinsics: PinholeIntrinsics
-) -> np.ndarray:
-    """Image area [px²] of spheres whose centres project to centers_px (N, 2) at depths Z (N,)."""
-    c = np.asarray(centers_px, dtype=float).reshape(-1, 2)
-    Z = np.asarray(Z_m, dtype=float).reshape(-1)
-    f = intrinsics.focal_length_px
-    p = np.column_stack(((c[:, 0] - intrinsics.cx_px) * Z / f, (c[:, 1] - intrinsics.cy_px) * Z / f, Z))
-    out = np.full(len(Z), np.nan)
-    ok = np.all(np.isfinite(p), axis=1) & (Z > radius_m)
-    if np.any(ok):
-        out[ok] = sphere_image_ellipse(p[ok], radius_m, intrinsics).area_px2
-    return out

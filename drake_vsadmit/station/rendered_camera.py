@@ -88,7 +88,7 @@ class RenderedCameraParams:
     #: "depth_image": Z from the rendered depth image; "kinematics": Z from the camera pose (as the
     #: analytic sensor) and no depth image is rendered.
     depth_source: str = "depth_image"
-    #: Remove the sphere's perspective bias from the centroids (markers.correct_sphere_bias).
+    #: Remove the sphere's perspective bias from the centroids (sphere_image.correct_sphere_bias).
     correct_sphere_bias: bool = True
     #: Names of SceneGraph geometries whose perception role is removed (the camera sees through them).
     hide_from_camera: tuple[str, ...] = ("surface_visual",)

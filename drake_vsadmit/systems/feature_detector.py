@@ -18,13 +18,11 @@ from drake_vsadmit.geometry.markers import (
     ImageSizeError,
     SegmentationThresholds,
     check_image_size,
-    correct_sphere_bias,
     depth_at,
     detect_markers,
-    expected_sphere_area_px,
     mark_partial,
-    sphere_center_depth,
 )
+from drake_vsadmit.geometry.sphere_image import correct_sphere_bias, expected_sphere_area_px, sphere_center_depth
 from drake_vsadmit.model.faults import CameraFaults
 from drake_vsadmit.systems.frame_delivery import FrameDelivery, FrameField
 

@@ -29,7 +29,8 @@ from pydrake.systems.sensors import RgbdSensor
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera
-from drake_vsadmit.geometry.markers import detect_markers, sphere_bias_px
+from drake_vsadmit.geometry.markers import detect_markers
+from drake_vsadmit.geometry.sphere_image import sphere_bias_px
 from drake_vsadmit.model.faults import CameraFaults
 from drake_vsadmit.model.robot import add_robot_and_surface, intrinsics_of
 from drake_vsadmit.station.rendered_camera import (

@@ -9,7 +9,8 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
 
 from drake_vsadmit.geometry.camera import PinholeIntrinsics, points_in_camera, project
-from drake_vsadmit.geometry.markers import ImageSizeError, sphere_image_ellipse
+from drake_vsadmit.geometry.markers import ImageSizeError
+from drake_vsadmit.geometry.sphere_image import sphere_image_ellipse
 from drake_vsadmit.systems.feature_detector import FeatureDetector, MarkersNotFoundError
 from tests.synthetic_images import blank, draw_disc
 
