@@ -241,6 +241,6 @@ class FeatureDetector(FrameDelivery):
         ]
         w, h = self._intr.width_px, self._intr.height_px
         return (
-            f"marker {', '.join(lost)} not found in the first frame ({w} x {h} px image, markers of radius "
-            f"{self._radius:g} m): no feature to give the controller"
+            f"markers not found in the first frame ({w} x {h} px image, markers of radius {self._radius:g} m), so "
+            "no feature for the controller: " + "; ".join(lost)
         )

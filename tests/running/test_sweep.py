@@ -277,6 +277,11 @@ RUN = ["run", "--duration", "0.01", "--no-plot"]
         ({"random": {"admittance.rho": {"gauss": [0, 1]}}}, None, "random.admittance.rho = {'gauss'"),
         ({"set": {"admittance.rho": 3}}, None, "set.admittance.rho is also given in grid.admittance.rho"),
         ({"case": 7}, None, "unknown case '7'"),
+        (
+            {"set": {"camera.mode": "rendered"}, "grid": {"faults.occlusions": [[[2, 0.5, 0.1]], [[2, 0, 0.1]]]}},
+            None,
+            "faults.occlusions[0] = [2.0, 0.0, 0.1]; allowed: a window starting after 0 s with camera.mode rendered",
+        ),
     ],
 )
 def test_a_bad_spec_is_refused_before_any_run(tmp_path, capsys, change, run_set, fragment):
@@ -287,6 +292,16 @@ def test_a_bad_spec_is_refused_before_any_run(tmp_path, capsys, change, run_set,
     assert not out.exists()  # nothing written, nothing run
     if run_set is not None:  # the very message of `vsadmit run --set`
         assert message == _message(capsys, [*RUN, "--set", run_set, "--out", str(tmp_path / "run")])
+
+
+def test_the_plan_accepts_the_rendered_camera_with_latency_and_faults_as_the_build_does():
+    spec = parse_spec(
+        "case: 1\ncontrollers: [ltasmc]\nset:\n  camera.mode: rendered\n  camera.latency_s: 0.02\n"
+        "  faults.camera_drop_probability: 0.1\n  faults.camera_outages_s: [[0.5, 0.1]]\n"
+        "  faults.occlusions: [[2, 0.3, 0.1]]\n"
+    )
+    (run,) = plan_sweep(spec).runs
+    assert run.config.camera.mode == "rendered" and run.config.camera.latency_s == 0.02
 
 
 def test_malformed_specs_are_refused_in_one_line(tmp_path, capsys):

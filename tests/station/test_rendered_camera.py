@@ -259,7 +259,8 @@ def test_markers_missing_from_the_first_frame_stop_the_run_naming_the_detector(i
     _, cam, diagram, context = build_default_scene(
         intrinsics=intrinsics, params=RenderedCameraParams(marker_radius_m=radius_m)
     )
-    with pytest.raises(MarkersNotFoundError, match=rf"^FeatureDetector at t = 0.0000 s: marker A{marker} {status} "):
+    blame = rf"^FeatureDetector at t = 0.0000 s: markers not found in the first frame .*: A{marker} {status} \("
+    with pytest.raises(MarkersNotFoundError, match=blame):
         diagram.ExecuteInitializationEvents(context)
 
 

@@ -154,5 +154,5 @@ def test_a_run_whose_first_frame_lacks_a_marker_blames_the_detector():
     failure = result.failure
     assert failure is not None and failure.system == "camera_feature_detector", failure
     assert failure.time_s == 0.0
-    assert failure.reason.startswith("FeatureDetector at t = 0.0000 s: marker A1 missing (expected ")
+    assert failure.reason.startswith("FeatureDetector at t = 0.0000 s: markers not found in the first frame")
     assert all(f"A{k} missing" in failure.reason for k in (1, 2, 3, 4))

@@ -198,8 +198,10 @@ def test_a_marker_missing_from_the_first_frame_stops_the_run_naming_it():
     with pytest.raises(MarkersNotFoundError) as info:
         det.ExecuteInitializationEvents(ctx)
     message = str(info.value)
-    assert message.startswith("FeatureDetector at t = 0.0000 s: marker A3 missing (expected ")
-    assert "not found in the first frame (320 x 240 px image, markers of radius 0.012 m)" in message
+    assert message.startswith(
+        "FeatureDetector at t = 0.0000 s: markers not found in the first frame (320 x 240 px image, markers of "
+        "radius 0.012 m), so no feature for the controller: A3 missing (expected "
+    )
     assert "A1" not in message and "A4" not in message
     # The expected area is the sphere's image: pi a b of its ellipse.
     area = sphere_image_ellipse(camera_points(), R, INTR).area_px2[2]
