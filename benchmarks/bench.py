@@ -1,11 +1,11 @@
 """The speed benchmark (a script, not a test): our runs against Drake's own C++ floor, measured in one go.
 
-Usage (``make bench`` runs the first line)::
+Usage, from the repository's root (``make bench`` runs the first line)::
 
-    python benchmarks/bench.py                       # everything below, 3 repeats, writes docs/performance.md
-    python benchmarks/bench.py --repeat 5 --duration 20 --no-write
-    python benchmarks/bench.py --trees OLD_TREE NEW_TREE ...   # Case 1 LTASMC in other source trees, interleaved
-    python benchmarks/bench.py --paper-suite         # also time `vsadmit paper --seeds 6` (about as long as make run)
+    python -m benchmarks.bench                       # everything below, 3 repeats, writes docs/performance.md
+    python -m benchmarks.bench --repeat 5 --duration 20 --no-write
+    python -m benchmarks.bench --trees OLD_TREE NEW_TREE ...   # Case 1 LTASMC in other source trees, interleaved
+    python -m benchmarks.bench --paper-suite         # also time `vsadmit paper --seeds 6` (about as long as make run)
 
 What it measures, every figure a median over ``--repeat`` runs made in turn (A B C A B C ...), each run in a
 fresh process (so that its peak memory is its own):
@@ -24,7 +24,8 @@ fresh process (so that its peak memory is its own):
   factor, integrator steps and derivative evaluations, the whole process's wall time (start to exit, imports and
   set-up included) and its peak resident memory.
 - **per-system cost** (µs per 1 kHz tick): one more run of each case with every Python callback of our systems
-  (discrete updates, output ports, cache entries) timed, exclusive of the callbacks it triggers (an input's
+  (discrete updates, output ports, cache entries) timed through Python's profiling hook
+  (:class:`CallbackProfiler`), exclusive of the callbacks it triggers (an input's
   upstream Python port is the upstream system's time), then one more simulated second with every input-port
   and cache Eval counted.  What a callback's Evals make Drake compute (e.g. the plant's forward dynamics
   behind the force sensor's reaction forces) is the calling system's time.  "Drake and plant" is the rest of
@@ -98,7 +99,7 @@ def _floor_diagram(config, duration_s: float, skeleton: bool = False):
     from drake_vsadmit.geometry.trajectory import desired_force, desired_tool_position
     from drake_vsadmit.model.robot import add_arm, add_robot_and_surface
 
-    def arm_plant() -> MultibodyPlant:  # the arm alone, as the controller's plant (no Python system, no numba)
+    def arm_plant() -> MultibodyPlant:  # the arm alone, as the controller's plant (no Python system)
         plant = MultibodyPlant(0.0)
         add_arm(plant, config.robot)
         plant.Finalize()
@@ -143,7 +144,7 @@ def _floor_diagram(config, duration_s: float, skeleton: bool = False):
     builder.Connect(controller.get_output_port_control(), hold.get_input_port())
     builder.Connect(hold.get_output_port(), robot.plant.get_actuation_input_port(robot.arm))
     if skeleton:
-        from skeleton import add_skeleton  # noqa: PLC0415  (benchmarks/skeleton.py, beside this script)
+        from benchmarks.skeleton import add_skeleton  # noqa: PLC0415
 
         add_skeleton(builder, robot, config, arm_plant())
     else:
@@ -186,68 +187,94 @@ def child_run(spec: dict) -> dict:
     return {"wall_s": wall, "cpu_s": cpu, "steps": int(steps), "derivs": int(derivs), "peak_mb": _peak_rss_mb()}
 
 
+def _python_systems(diagram) -> dict:
+    """The diagram's systems defined in Python (ours or the skeleton's), by instance."""
+    return {s: s.get_name() for s in diagram.GetSystems() if not type(s).__module__.startswith("pydrake")}
+
+
+def _code_objects(classes) -> set:
+    """Every code object of the classes' own functions, nested ones (the port closures) included."""
+    codes: set = set()
+
+    def add(code) -> None:
+        codes.add(code)
+        for const in code.co_consts:
+            if hasattr(const, "co_consts"):
+                add(const)
+
+    for cls in classes:
+        for klass in cls.__mro__:
+            if klass.__module__.startswith(("pydrake", "builtins")):
+                continue
+            for member in vars(klass).values():
+                function = getattr(member, "__func__", member)  # staticmethod, classmethod
+                function = getattr(function, "fget", function)  # property
+                if hasattr(function, "__code__"):
+                    add(function.__code__)
+    return codes
+
+
+class CallbackProfiler:
+    """Exclusive wall time of every Python system's callbacks, and its input-port and cache Evals, through
+    Python's profiling hook (``sys.setprofile``): nothing of pydrake is replaced.
+
+    A callback is a call of one of the systems' own functions that Drake makes from C++ (its Python caller is
+    inside a C call at that moment: ``AdvanceTo``, or an ``Eval`` that reaches another system).  Its time counts
+    for its system less the callbacks it triggers; the functions it calls itself (kernels, the arm model) are
+    its system's.  An Eval counts for the system whose own code calls it.  The hook itself costs time in every
+    Python call, so the instrumented run is not the timing run."""
+
+    def __init__(self, diagram):
+        import pydrake.systems.framework as fw
+
+        self.names = _python_systems(diagram)
+        self.codes = _code_objects({type(s) for s in self.names})
+        self.evals_fn = {fw.InputPort.Eval.__func__, fw.CacheEntry.Eval.__func__}
+        self.count_evals = False
+        self.time_of: defaultdict = defaultdict(float)
+        self.calls: Counter = Counter()
+        self.evals: Counter = Counter()
+        self._c_callers: list = []  # the Python frame of each C call under way
+        self._entries: list = []  # [frame, system, start, time of the callbacks it triggered]
+
+    def _system_of(self, frame):
+        system = frame.f_locals.get("self")
+        return system if system in self.names else None
+
+    def __call__(self, frame, event, arg) -> None:
+        if event == "c_call":
+            self._c_callers.append(frame)
+            if self.count_evals and arg in self.evals_fn and self._entries and frame.f_code in self.codes:
+                self.evals[self._entries[-1][1]] += 1
+        elif event in ("c_return", "c_exception"):
+            if self._c_callers:
+                self._c_callers.pop()
+        elif event == "call":
+            if frame.f_code in self.codes and self._c_callers and self._c_callers[-1] is frame.f_back:
+                system = self._system_of(frame)
+                if system is not None:
+                    self._entries.append([frame, system, time.perf_counter(), 0.0])
+        elif event == "return" and self._entries and self._entries[-1][0] is frame:
+            _, system, start, nested = self._entries.pop()
+            spent = time.perf_counter() - start
+            self.time_of[system] += spent - nested
+            self.calls[system] += 1
+            if self._entries:
+                self._entries[-1][3] += spent
+
+    def advance(self, simulator, t: float) -> float:
+        """``simulator.AdvanceTo(t)`` under the hook; its wall time [s]."""
+        start = time.perf_counter()
+        sys.setprofile(self)
+        try:
+            simulator.AdvanceTo(t)
+        finally:
+            sys.setprofile(None)
+        return time.perf_counter() - start
+
+
 def child_profile(spec: dict) -> dict:
     """One run with every Python callback of our systems timed (exclusive) and every Eval counted."""
-    import pydrake.all  # noqa: F401  (all of pydrake first: patching LeafSystem before it would break it)
-    import pydrake.systems.framework as fw
-
-    stack: list[list] = []  # [system, time of the callbacks it triggered, inside one of its Evals]
-    time_of: defaultdict = defaultdict(float)
-    calls: Counter = Counter()
-    evals: Counter = Counter()
-
-    def timed(system, fn):
-        def wrapper(*args):
-            frame = [system, 0.0, False]
-            stack.append(frame)
-            start = time.perf_counter()
-            try:
-                return fn(*args)
-            finally:
-                spent = time.perf_counter() - start
-                stack.pop()
-                time_of[system] += spent - frame[1]
-                calls[system] += 1
-                if stack:
-                    stack[-1][1] += spent
-
-        return wrapper
-
-    leaf = fw.LeafSystem
-    periodic, initialization = leaf.DeclarePeriodicDiscreteUpdateEvent, leaf.DeclareInitializationDiscreteUpdateEvent
-    vector_port, producer = leaf.DeclareVectorOutputPort, fw.ValueProducer
-
-    def declare_periodic(self, period_sec, offset_sec, update):
-        return periodic(self, period_sec, offset_sec, timed(self, update))
-
-    def declare_initialization(self, update):
-        return initialization(self, timed(self, update))
-
-    def declare_vector_port(self, name, size, calc, *args, **kwargs):
-        return vector_port(self, name, size, timed(self, calc), *args, **kwargs)
-
-    def value_producer(allocate, calc):
-        return producer(allocate=allocate, calc=timed(getattr(calc, "__self__", None), calc))
-
-    def counting(method):
-        def wrapper(self, *args, **kwargs):
-            frame = stack[-1] if stack else None
-            if frame is None or frame[2]:  # an Eval that pydrake's own Eval makes is not counted again
-                return method(self, *args, **kwargs)
-            evals[frame[0]] += 1
-            frame[2] = True
-            try:
-                return method(self, *args, **kwargs)
-            finally:
-                frame[2] = False
-
-        return wrapper
-
-    leaf.DeclarePeriodicDiscreteUpdateEvent = declare_periodic
-    leaf.DeclareInitializationDiscreteUpdateEvent = declare_initialization
-    leaf.DeclareVectorOutputPort = declare_vector_port
-    fw.ValueProducer = value_producer  # our systems import it by name: patched before they are imported
-
     from drake_vsadmit.config import case_path, load_config, replace
     from drake_vsadmit.running.simulate import build_diagram, make_simulator
 
@@ -263,23 +290,24 @@ def child_profile(spec: dict) -> dict:
         simulator.Initialize()
     else:
         config = replace(load_config(case_path(spec["case"])), controller=spec["controller"])
-        simulator = make_simulator(build_diagram(config), config)
-    time_of.clear(), calls.clear()
+        built = build_diagram(config)
+        simulator, diagram = make_simulator(built, config), built.diagram
+    profiler = CallbackProfiler(diagram)
     duration = float(spec["duration_s"])
-    start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    total = time.perf_counter() - start
+    total = profiler.advance(simulator, duration)
     ticks = duration / config.control.period_s
-    us = {s: time_of[s] / ticks * 1e6 for s in time_of}
-    per_tick = {s: calls[s] / ticks for s in calls}
+    us = {s: profiler.time_of[s] / ticks * 1e6 for s in profiler.time_of}
+    per_tick = {s: profiler.calls[s] / ticks for s in profiler.calls}
     # Then one more simulated second with the Evals counted (the counting would slow the timing above).
-    fw.InputPort.Eval = counting(fw.InputPort.Eval)
-    fw.CacheEntry.Eval = counting(fw.CacheEntry.Eval)
-    simulator.AdvanceTo(duration + 1.0)
+    profiler.count_evals = True
+    profiler.advance(simulator, duration + 1.0)
     counted_ticks = 1.0 / config.control.period_s
     return {
         "total_us": total / ticks * 1e6,
-        "systems": {s.get_name(): {"us": us[s], "calls": per_tick[s], "evals": evals[s] / counted_ticks} for s in us},
+        "systems": {
+            profiler.names[s]: {"us": us[s], "calls": per_tick[s], "evals": profiler.evals[s] / counted_ticks}
+            for s in us
+        },
     }
 
 
@@ -403,11 +431,19 @@ CHILDREN = {"run": child_run, "profile": child_profile, "units": child_units}
 # The parent: runs the children, takes medians, writes the table.
 
 
-def run_child(kind: str, spec: dict, env: dict | None = None, cwd: Path | None = None) -> dict:
+def run_child(kind: str, spec: dict, tree: Path | None = None) -> dict:
+    """One child process (``python -P -m benchmarks.bench --child KIND SPEC``), its result and its wall time.
+
+    ``-P`` keeps the working directory off ``sys.path``, so the package ``drake_vsadmit`` is the one of ``tree``
+    (first on ``PYTHONPATH``, and the working directory) when given, else this checkout's or the installed one;
+    ``benchmarks`` is this checkout's."""
+    path = [str(tree)] if tree else []
+    path += [str(REPO), *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
     start = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--child", kind, json.dumps(spec)],
-        capture_output=True, text=True, env=env, cwd=cwd, check=False,
+        [sys.executable, "-P", "-m", "benchmarks.bench", "--child", kind, json.dumps(spec)],
+        capture_output=True, text=True, env=env, cwd=tree or REPO, check=False,
     )  # fmt: skip
     if proc.returncode != 0:
         raise RuntimeError(f"bench child {kind} {spec} failed:\n{proc.stderr[-3000:]}")
@@ -498,12 +534,11 @@ def time_trees(trees: list[Path], repeat: int, duration: float) -> None:
     """Case 1 LTASMC in each source tree (a folder with drake_vsadmit/, urdf/, cases/), interleaved."""
     spec = {"case": "case1", "controller": "ltasmc", "duration_s": duration}
     results: dict[Path, list[dict]] = {t: [] for t in trees}
-    for tree in trees:  # a first run outside the timings (a tree of numba kernels compiles them into its cache)
-        run_child("run", {**spec, "duration_s": 0.1}, env={**os.environ, "PYTHONPATH": str(tree)}, cwd=tree)
+    for tree in trees:  # a first run outside the timings (a tree that compiles anything at run time does it here)
+        run_child("run", {**spec, "duration_s": 0.1}, tree=tree)
     for _ in range(repeat):
         for tree in trees:
-            env = {**os.environ, "PYTHONPATH": str(tree)}
-            results[tree].append(run_child("run", spec, env=env, cwd=tree))
+            results[tree].append(run_child("run", spec, tree=tree))
     ticks = duration / 1e-3
     first = results[trees[0]]
     print(f"| tree | ms per tick, median (min-max) | CPU ms per tick | vs {trees[0].name}, median of paired ratios |")
@@ -565,7 +600,7 @@ def main() -> None:
             print(f"[{i + 1}/{args.repeat}] {name}: {runs[name][-1]['wall_s']:.2f} s", flush=True)
     period = 1e-3
     block = [
-        f"Generated by `python benchmarks/bench.py` on {started:%Y-%m-%d %H:%M} UTC: {os.cpu_count()} cores, "
+        f"Generated by `python -m benchmarks.bench` on {started:%Y-%m-%d %H:%M} UTC: {os.cpu_count()} cores, "
         f"{_cpu_model()}, Python {platform.python_version()}.  The machine was not necessarily quiet (other "
         f"processes share its cores): medians of {args.repeat} runs of {args.duration:g} simulated seconds each, "
         "run in turn, each in a fresh process; min-max shows the spread.",

@@ -1,14 +1,9 @@
 """benchmarks/: the skeleton that the benchmark times as the framework's share of our tick (benchmarks/skeleton.py)
 must stay the shape of our diagram: the same blocks, named the same, with the same ports."""
 
-import sys
-from pathlib import Path
-
+from benchmarks import bench
 from drake_vsadmit.config import case_path, load_config
 from drake_vsadmit.station.diagram import build_diagram
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
-import bench  # noqa: E402
 
 
 def _ports(system) -> tuple[list[str], list[str]]:
@@ -31,7 +26,8 @@ def test_compare_runs_finds_a_changed_signal_and_metric(tmp_path):
     import json
 
     import numpy as np
-    from compare_runs import compare
+
+    from benchmarks.compare_runs import compare
 
     for root in ("a", "b"):
         run = tmp_path / root / "case1" / "ltasmc"
