@@ -145,6 +145,10 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("seeds zero", _argv("compare", "--case", "1", "--seeds", "0"), 2, "--seeds: '0'; allowed: an integer >= 1"),
     ("unknown compare case", _argv("compare", "--case", "7"), 2, "invalid --case '7'"),
     ("paper workers zero", _argv("paper", "--workers", "0"), 2, "--workers: '0'"),
+    ("seeds beyond the limit", _argv("compare", "--case", "1", "--seeds", "100000000"), 2,
+     "--seeds: '100000000'; allowed: an integer >= 1 and <= 10000 (each seed is one more run"),
+    ("workers beyond the limit", _argv("paper", "--workers", "100000"), 2, "and <= "),
+    ("dask-local beyond the limit", _argv("sweep", "s.yaml", "--dask-local", "100000"), 2, "--dask-local: '100000'"),
     ("unknown flag", _argv("run", "--speed", "2"), 2, "unrecognized arguments: --speed"),
     # -- --set: typed like a YAML file
     ("set without =", _set("seed"), 2, "expected KEY=VALUE"),

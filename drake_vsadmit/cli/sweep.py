@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drake_vsadmit.cli.arguments import COUNT, Subparsers
+from drake_vsadmit.cli.arguments import WORKERS, Subparsers
 from drake_vsadmit.cli.exit_codes import EXIT_BAD_INPUT
 from drake_vsadmit.cli.outputs import output_file, output_folder
 from drake_vsadmit.config import ConfigError
@@ -29,7 +29,7 @@ def add_sweep_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
     sweep.add_argument("--out", default=None, metavar="DIR", help="output folder (default: results/sweeps/<spec name>)")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument(
-        "--workers", type=COUNT, default=None, help="worker processes (default: all cores; 1: in this process)"
+        "--workers", type=WORKERS, default=None, help="worker processes (default: all cores; 1: in this process)"
     )
     where.add_argument(
         "--dask-scheduler",
@@ -38,7 +38,7 @@ def add_sweep_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
         help="run on an existing Dask cluster, e.g. tcp://host:8786",
     )
     where.add_argument(
-        "--dask-local", type=COUNT, default=None, metavar="N",
+        "--dask-local", type=WORKERS, default=None, metavar="N",
         help="run on a Dask LocalCluster on 127.0.0.1 with N single-threaded worker processes",
     )  # fmt: skip
     sweep.add_argument("--save-timeseries", action="store_true", help="also write each run's timeseries.npz")
@@ -107,7 +107,7 @@ def add_studies_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None
     studies.add_argument("--out", default="results/studies", help="sweep folders (default: results/studies)")
     studies.add_argument("--doc", default="docs/studies.md", help="the report (default: docs/studies.md)")
     studies.add_argument("--only", action="append", metavar="NAME", help="run only this study (repeatable)")
-    studies.add_argument("--workers", type=COUNT, default=None, help="worker processes (default: all cores)")
+    studies.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
     studies.add_argument("--no-scaling", action="store_true", help="skip the runs-per-minute measurement")
     studies.add_argument("--doc-only", action="store_true", help="rewrite the report from OUT without running")
     studies.set_defaults(func=cmd_studies)
