@@ -12,7 +12,8 @@ A subcommand is one function ``add_<name>_parser(sub, common)`` that adds its pa
 ``parents=[common]``, its flags, and ``set_defaults(func=cmd_<name>)``), beside its handler ``cmd_<name>(args)
 -> int`` (the exit code), in the module of this package it belongs with: :mod:`~drake_vsadmit.cli.run`
 (``run``, ``replay``), :mod:`~drake_vsadmit.cli.paper` (``paper``, ``compare``), :mod:`~drake_vsadmit.cli.sweep`
-(``sweep``, ``sweep-plot``, ``studies``), :mod:`~drake_vsadmit.cli.diagram`, or a new one.  Listing it in
+(``sweep``, ``sweep-plot``, ``studies``), :mod:`~drake_vsadmit.cli.diagram`, :mod:`~drake_vsadmit.cli.lcm`
+(``cell``, ``control``), or a new one.  Listing it in
 :data:`SUBCOMMANDS` makes it part of ``vsadmit``.  Handlers import what they run inside the function, so that
 ``vsadmit --help`` and a bad flag stay fast; output paths are checked with :mod:`~drake_vsadmit.cli.outputs`.
 """
@@ -25,6 +26,7 @@ import sys
 from drake_vsadmit.cli.arguments import Parser
 from drake_vsadmit.cli.diagram import add_diagram_parser
 from drake_vsadmit.cli.exit_codes import EXIT_BAD_INPUT, EXIT_CODES, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED
+from drake_vsadmit.cli.lcm import add_cell_parser, add_control_parser
 from drake_vsadmit.cli.paper import add_compare_parser, add_paper_parser
 from drake_vsadmit.cli.run import add_replay_parser, add_run_parser
 from drake_vsadmit.cli.sweep import add_studies_parser, add_sweep_parser, add_sweep_plot_parser
@@ -44,6 +46,8 @@ SUBCOMMANDS = (
     add_sweep_parser,
     add_sweep_plot_parser,
     add_studies_parser,
+    add_cell_parser,
+    add_control_parser,
 )
 
 

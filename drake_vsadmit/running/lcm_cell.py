@@ -11,7 +11,8 @@ adaptors of :func:`drake_vsadmit.station.lcm.AddCellLcm` and the arm's driver
    for the command stamped t_k (lockstep: as long as it takes; real time: until ``lcm.command_wait_s`` after
    the tick, then go on with the newest); make the subscriber take it; advance to t_k+1 (the driver latches
    the command at t_k, or holds when it is older than ``lcm.command_expiry_s``); in real time, sleep until
-   t_k+1 on the wall clock.
+   t_k+1 on the wall clock (``simulation.simulator.target_realtime_rate`` r < 1 stretches the wall clock by
+   1/r: the same protocol on a machine too slow for real time).
 
 The run folder is the standard one (:mod:`drake_vsadmit.running.run_folder`) of the true plant: the plant's
 state, the sensors' true and measured signals, the applied torque and the task; the controller's own signals
@@ -111,6 +112,7 @@ def build_cell_process(config: Config, url: str | None = None) -> CellProcess:
     diagram.set_name("vsadmit_cell")
     simulator = Simulator(diagram)
     ApplySimulatorConfig(config.simulation.simulator, simulator)
+    simulator.set_target_realtime_rate(0.0)  # the loop paces itself (run_cell_loop), tick by tick
     context = simulator.get_mutable_context()
     plant_context = robot.plant.GetMyMutableContextFromRoot(context)
     robot.plant.SetPositions(plant_context, robot.arm, np.asarray(config.robot.q0_rad))
@@ -173,12 +175,15 @@ def run_cell_loop(proc: CellProcess, duration_s: float, lockstep: bool, ticks: C
     _hello(proc, c.lcm.start_timeout_s)
     ticks = CellTicks([], [], []) if ticks is None else ticks
     last_frame: list = []
+    # Real time, or slower: simulation.simulator.target_realtime_rate r (0: 1) makes a tick last T / r of wall time
+    # and the wait for its command command_wait_s / r (a slow machine runs the same protocol, stretched).
+    rate = c.simulation.simulator.target_realtime_rate or 1.0
     wall0 = time.perf_counter()
     for k in range(N):
         _publish(proc, last_frame)
         stamp = (k - 0.5) * T  # the command answering the status of t_k (stamps are whole µs)
         waited = time.perf_counter()
-        deadline = waited + c.lcm.peer_timeout_s if lockstep else wall0 + k * T + c.lcm.command_wait_s
+        deadline = waited + c.lcm.peer_timeout_s if lockstep else wall0 + (k * T + c.lcm.command_wait_s) / rate
         on_time = pump_until(proc.lcm, proc.commands, lambda s=stamp: proc.commands.seen(s), deadline)
         if lockstep and not on_time:
             raise PeerGoneError(f"no command for t = {k * T:.4f} s within {c.lcm.peer_timeout_s:g} s (lockstep)")
@@ -189,7 +194,7 @@ def run_cell_loop(proc: CellProcess, duration_s: float, lockstep: bool, ticks: C
         ticks.wait_s.append(started - waited)
         ticks.step_s.append(time.perf_counter() - started)
         if not lockstep:
-            pause = wall0 + (k + 1) * T - time.perf_counter()
+            pause = wall0 + (k + 1) * T / rate - time.perf_counter()
             if pause > 0:
                 time.sleep(pause)
     _publish(proc, last_frame)  # the status of t_N: the controller's last tick

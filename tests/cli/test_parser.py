@@ -9,7 +9,7 @@ import pytest
 from drake_vsadmit import cli
 from drake_vsadmit.cli.arguments import COUNT, NATURAL, POSITIVE, Parser
 
-NAMES = ["run", "replay", "compare", "paper", "diagram", "sweep", "sweep-plot", "studies"]
+NAMES = ["run", "replay", "compare", "paper", "diagram", "sweep", "sweep-plot", "studies", "cell", "control"]
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:

@@ -1,0 +1,176 @@
+"""``vsadmit cell`` and ``vsadmit control`` as two processes on a UDP multicast bus of their own.
+
+Lockstep: the cell advances one period per command, so the two-process run must be the one-process run
+(``build_diagram``).  Predicted difference: none.  Every message carries float64 values unchanged (the wrench as
+F n with n = +z, read back as n · f: 0·0 + 0·0 + 1·F = F exactly), the command answering the status of t_k is
+latched by the driver at t_k as the controller's discrete state is in one process, and both processes run the
+same blocks on the same inputs.  So the signals are compared bit for bit.  One documented difference: row 0 of
+what the control process logs as *received* features (s, Z, valid, feature age) is the receiver's value before
+the cell's first frame, since the controller initializes on the cell's hello, before the cell's sensors take
+their first sample (the controller's start-up torque reads only q and v); the cell's row 0 holds the frame.
+
+Each test has its own bus ``udpm://239.255.x.y:port?ttl=0`` so that tests running at once do not cross.
+"""
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_vsadmit.config import case_path, load_config
+from drake_vsadmit.running.run_folder import load_metrics, load_timeseries
+from drake_vsadmit.running.simulate import run_simulation
+
+ROOT = Path(__file__).resolve().parents[2]
+DURATION_S = 0.3
+_COUNTER = itertools.count()
+#: What the control process logs of the measurements it received (row 0: see the module docstring).
+RECEIVED = ("s", "Z", "valid", "feature_age_s")
+#: The plant's truth that only the cell has, and the controller's signals that only the control has.
+CELL_KEYS = ("q", "v", "tau_applied", "s", "s_true", "Z", "F_n", "F_meas", "F_t", "force_valid", "valid",
+             "feature_age_s", "p_tool", "X_WC", "s_d", "F_d", "p_d")  # fmt: skip
+CONTROL_KEYS = ("q", "v", "F_meas", "tau_cmd", "tau_applied", "s_d", "s_r", "F_d", "p_d", "p_r", "k", "r", "e_c",
+                "xi", "p_tool", "X_WC")  # fmt: skip
+
+
+def bus_url() -> str:
+    """A multicast group and port of this test alone (the process id and a counter), host-local (ttl=0)."""
+    n = os.getpid() * 16 + next(_COUNTER)
+    return f"udpm://239.255.{20 + n % 200}.{(n // 200) % 250 + 1}:{20000 + n % 20000}?ttl=0"
+
+
+def vsadmit(*args: str) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.Popen(
+        [sys.executable, "-m", "drake_vsadmit", *args], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+
+
+def finish(process: subprocess.Popen, timeout_s: float = 240.0) -> tuple[int, str]:
+    _, err = process.communicate(timeout=timeout_s)
+    return process.returncode, err
+
+
+@pytest.fixture(scope="module")
+def lockstep_pair(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lockstep")
+    url = bus_url()
+    common = ["--duration", str(DURATION_S), "--lcm-url", url, "--lockstep"]
+    cell = vsadmit("cell", *common, "--out", str(out / "cell"))
+    control = vsadmit("control", *common, "--out", str(out / "control"))
+    (rc_control, err_control), (rc_cell, err_cell) = finish(control), finish(cell)
+    assert (rc_cell, rc_control) == (0, 0), err_cell + err_control
+    return out
+
+
+@pytest.fixture(scope="module")
+def in_process():
+    return run_simulation(load_config(case_path("case1")), duration_s=DURATION_S).timeseries
+
+
+def test_lockstep_two_processes_are_the_one_process_run_bit_for_bit(lockstep_pair, in_process):
+    cell, control = load_timeseries(lockstep_pair / "cell"), load_timeseries(lockstep_pair / "control")
+    np.testing.assert_array_equal(cell["t"], in_process["t"])
+    np.testing.assert_array_equal(control["t"], in_process["t"])
+    for key in CELL_KEYS:
+        np.testing.assert_array_equal(cell[key], in_process[key], err_msg=f"cell: {key}")
+    for key in CONTROL_KEYS:
+        np.testing.assert_array_equal(control[key], in_process[key], err_msg=f"control: {key}")
+    for key in RECEIVED:
+        np.testing.assert_array_equal(control[key][1:], in_process[key][1:], err_msg=f"control received: {key}")
+    # Row 0 of the received frame: the receiver before any features message (every feature invalid).
+    np.testing.assert_array_equal(control["valid"][0], 0.0)
+
+
+def test_lockstep_folders_say_what_each_process_did(lockstep_pair):
+    cell, control = load_metrics(lockstep_pair / "cell"), load_metrics(lockstep_pair / "control")
+    assert cell["status"] == control["status"] == "ok"
+    assert cell["hold_ticks"] == 0 and cell["commands_late"] == 0  # lockstep: every command before its tick
+    rt = control["realtime"]
+    assert rt["ticks"] == round(DURATION_S / 1e-3) + 1  # the statuses of t_0 ... t_N, each answered once
+    assert rt["lost_statuses"] == 0
+    assert rt["compute_us_p50"] > 0 and rt["compute_us_max"] >= rt["compute_us_p99"] >= rt["compute_us_p50"]
+    # The controller's signals are the control folder's: NaN in the cell's.
+    assert np.all(np.isnan(load_timeseries(lockstep_pair / "cell")["tau_cmd"]))
+
+
+def test_control_stops_with_one_line_when_the_cell_is_gone(tmp_path):
+    """The cell runs 0.1 s and ends; the controller, told to run 0.5 s, waits lcm.peer_timeout_s (here 0.5 s)
+    for the next status, then stops: exit 1, one line, its run folder kept."""
+    url = bus_url()
+    peer = ["--set", "lcm.peer_timeout_s=0.5"]
+    cell = vsadmit("cell", "--duration", "0.1", "--lockstep", "--lcm-url", url, "--out", str(tmp_path / "cell"), *peer)
+    control = vsadmit("control", "--duration", "0.5", "--lcm-url", url, "--out", str(tmp_path / "control"), *peer)
+    rc_control, err = finish(control)
+    assert finish(cell)[0] == 0
+    assert rc_control == 1
+    lines = [line for line in err.splitlines() if not line.startswith("INFO:drake")]
+    assert len(lines) == 1 and "no status from the cell for 0.5 s after t = 0.1000 s" in lines[0], err
+    metrics = load_metrics(tmp_path / "control")
+    assert metrics["status"] == "failed" and metrics["failure"]["kind"] == "PeerGoneError"
+    assert len(load_timeseries(tmp_path / "control")["t"]) == 101  # t = 0 ... 0.1 s, what it computed
+
+
+#: A short task whose contact starts early: approach over 0.5 s, the force command from 0.6 s.
+EARLY_CONTACT = ["--set", "trajectory.approach_end_s=0.5", "--set", "trajectory.hold_end_s=0.6",
+                 "--set", "trajectory.force_start_s=0.6"]  # fmt: skip
+#: Ten times slower than real time: the protocol of real time (the driver's expiry, the cell's wait for each
+#: command) on a shared test machine whose Python loop cannot hold 1 kHz (docs/deploy.md, 'Measured').
+STRETCHED = ["--set", "simulation.simulator.target_realtime_rate=0.1"]
+
+
+class StatusListener:
+    """The test's own subscriber on the bus: how far the cell has simulated (its newest status stamp)."""
+
+    def __init__(self, url: str, channel: str = "VSADMIT_STATUS"):
+        from drake import lcmt_iiwa_status  # noqa: PLC0415
+        from pydrake.lcm import DrakeLcm  # noqa: PLC0415
+
+        self.lcm, self.t_s = DrakeLcm(url), -1.0
+        self.lcm.Subscribe(channel, lambda data: setattr(self, "t_s", lcmt_iiwa_status.decode(data).utime * 1e-6))
+
+    def wait_for(self, t_s: float, timeout_s: float) -> bool:
+        give_up = time.monotonic() + timeout_s
+        while self.t_s < t_s and time.monotonic() < give_up:
+            self.lcm.HandleSubscriptions(10)
+        return self.t_s >= t_s
+
+
+def test_cell_holds_the_arm_when_the_controller_is_killed_mid_contact(tmp_path):
+    """Real time, stretched tenfold (STRETCHED).  The controller is killed once the cell has simulated 1.0 s
+    (0.4 s into contact); the driver holds within lcm.command_expiry_s of the last command, the hold is logged,
+    and the contact force stays below 2 F_d.  Predicted: the hold takes away the pressing torque, so the force
+    falls towards what gravity compensation and damping leave (about 0 N); no spike."""
+    url = bus_url()
+    listener = StatusListener(url)
+    cell = vsadmit("cell", "--duration", "1.3", "--lcm-url", url, "--out", str(tmp_path / "cell"),
+                   *EARLY_CONTACT, *STRETCHED)  # fmt: skip
+    control = vsadmit("control", "--duration", "1.3", "--lcm-url", url, "--out", str(tmp_path / "control"),
+                      *EARLY_CONTACT, *STRETCHED)  # fmt: skip
+    assert listener.wait_for(1.0, timeout_s=240), "the cell did not reach t = 1.0 s"
+    control.send_signal(signal.SIGKILL)
+    control.wait()
+    rc_cell, err = finish(cell)
+    assert rc_cell == 0, err
+    ts = load_timeseries(tmp_path / "cell")
+    ticks = np.load(tmp_path / "cell" / "lcm_ticks.npz")
+    holding = ticks["holding"] > 0.5
+    killed = ts["t"] >= 1.0
+    assert holding[killed].any(), "the driver never held after the kill"
+    first_hold = np.argmax(holding & killed)
+    last_command = ticks["command_time_s"][first_hold - 1]
+    # Row k holds the driver's latch of t_k-1 (drake_vsadmit.running.signals): the hold was latched at the first
+    # tick at which the last command was older than the expiry, so at most one period after it expired.
+    latched_s = ts["t"][first_hold] - 1e-3
+    assert 0.05 < latched_s - last_command <= 0.05 + 1e-3 + 1e-9
+    assert np.all(holding[first_hold:]), "the hold lasts to the end (no controller came back)"
+    F_d = ts["F_d"].max()
+    assert ts["F_n"][(ts["t"] >= 0.9) & (ts["t"] < 1.0)].max() > 0.2 * F_d, "no contact before the kill"
+    assert ts["F_n"][killed].max() < 2.0 * F_d
