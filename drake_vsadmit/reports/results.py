@@ -1,8 +1,9 @@
 """The paper's numbers and claims (Section 5.4, abstract), our numbers next to them, and a verdict on each.
 
 ``write_results`` renders ``docs/results.md`` from the outcomes of ``vsadmit paper``; the file is generated,
-never edited by hand.  The claims, the paper's values and the comparisons behind each verdict are data, in
-:mod:`drake_vsadmit.reports.claims`; metric labels, units and formats come from
+never edited by hand.  The claims are data, in :mod:`drake_vsadmit.reports.claims`, the paper's values in
+:mod:`drake_vsadmit.reports.published`, the comparisons behind each verdict in
+:mod:`drake_vsadmit.reports.verdicts`; metric labels, units and formats come from
 :data:`drake_vsadmit.analysis.metrics.METRICS`.
 """
 
@@ -20,19 +21,9 @@ from drake_vsadmit.analysis.metrics import METRICS, STEADY_WINDOW_S
 from drake_vsadmit.config import Config
 from drake_vsadmit.files.atomic import write_atomic, write_text_atomic
 from drake_vsadmit.files.markdown import format_number, md_cell
-from drake_vsadmit.reports.claims import (
-    CLAIMS,
-    CONTROLLER_NAMES,
-    PAPER_VALUES,
-    Claim,
-    RunData,
-    Verdict,
-    derived_values,
-    evaluate,
-    metric_summary,
-    paper_number,
-    paper_values,
-)
+from drake_vsadmit.reports.claims import CLAIMS, derived_values
+from drake_vsadmit.reports.published import PAPER_VALUES, paper_number, paper_values
+from drake_vsadmit.reports.verdicts import CONTROLLER_NAMES, Claim, RunData, Verdict, evaluate, metric_summary
 from drake_vsadmit.running.paper_suite import (
     FAULT_DURATION_S,
     FAULT_SCENARIOS,
