@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!--
-  arm7_variant: a 7-DOF variant of the SD7/700-class arm of sd7_700.urdf, for tests/test_reuse.py and
+  arm7_variant: a 7-DOF variant of the SD7/700-class arm of sd7_700.urdf, for tests/station/test_control.py and
   docs/usage.md (the blocks must not assume the SD7, its joint count or its frame names).  No name of any
   link, joint, frame, geometry, material, transmission or actuator is shared with sd7_700.urdf.
 
@@ -14,7 +14,7 @@
     sd7 ft_sensor -> wrist_ft_weld, tool -> polisher, tool_tip -> ee_tip, camera -> eye_cam.
   At q0_7 = [0, 0, 0, 0, 0, -1.4708, 0.5236] (j4 = 0) the frames ee_tip and eye_cam have exactly the
   world poses of the sd7 frames tool_tip and camera at its q(0) = [0, 0, 0, 0, -1.4708, 0.5236]
-  (tests/test_reuse.py checks this to 1e-9): ee_tip is at (0.398, 0, 0.6339) m.
+  (tests/station/test_control.py checks this to 1e-9): ee_tip is at (0.398, 0, 0.6339) m.
   Masses and inertias: as sd7_700.urdf, except that link3's 0.4 kg are shared by seg3 (0.28 kg) and seg4
   (0.12 kg, a 0.05 m x 0.025 m radius roll housing).  Reflected motor inertia: j4 is a wrist-class drive
   like j5..j7 (rotor 1e-5 kg m^2, gear ratio 100: 0.1 kg m^2 reflected).  Effort limits 1000 Nm, so that

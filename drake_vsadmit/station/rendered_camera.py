@@ -13,7 +13,8 @@ MultibodyPlant and its SceneGraph:
 - an ``RgbdSensor`` fixed to the camera frame's body at the camera frame's pose, whose ``CameraInfo`` is
   built from our intrinsics.  Pixel convention: RenderEngineVtk puts pixel (i, j)'s centre at
   (j + 0.5, i + 0.5) in CameraInfo's (u, v), the convention of drake_vsadmit.geometry.camera, so
-  (c_x, c_y) pass unchanged (measured: tests/test_rendered_camera.py renders a sphere on the optical axis);
+  (c_x, c_y) pass unchanged (measured: tests/station/test_rendered_camera.py renders a sphere on the optical
+  axis);
 - a :class:`~drake_vsadmit.systems.feature_detector.FeatureDetector`, connected to the sensor and to the
   plant's body poses, with the latency and the lost frames of :class:`RenderedCameraParams` (the delivery rule
   of the analytic camera);

@@ -1,4 +1,5 @@
-"""The run folder (runs.py): what a run that fails, is interrupted or warns leaves behind, and honest statistics."""
+"""The run folder (running/run_folder.py): what a run that fails, is interrupted or warns leaves behind, and honest
+statistics."""
 
 import json
 import math

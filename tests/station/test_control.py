@@ -458,7 +458,7 @@ def test_usage_doc_shows_the_wiring_code():
     doc = USAGE_MD.read_text()
     for function in (make_world, make_controller_plant, add_variant_control, min_feature_margin_px):
         source = inspect.getsource(function)
-        assert source in doc, f"docs/usage.md is out of sync with tests/test_reuse.py::{function.__name__}"
+        assert source in doc, f"docs/usage.md is out of sync with tests/station/test_control.py::{function.__name__}"
 
 
 def test_nominal_geometry_by_hand_equals_the_package_helper():

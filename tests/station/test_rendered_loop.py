@@ -2,7 +2,7 @@
 
 The detector's features are compared with the analytic projection of the marker centres at the same sample
 (``s_true``, which the detector computes from the camera pose): the bound asserted is the one measured for the
-detector on its own (tests/test_rendered_camera.py: RMS 0.03-0.04 px, max 0.15 px at 1024², 10 mm markers).
+detector on its own (tests/station/test_rendered_camera.py: RMS 0.03-0.04 px, max 0.15 px at 1024², 10 mm markers).
 """
 
 import json
