@@ -15,8 +15,9 @@ MODELLING = ROOT / "docs" / "modelling.md"
 #: "modelling.md, 'Force sign'" or "modelling.md, 'Stiffness ratio ρ', 'Discretisation'" (a citation may name
 #: several paragraphs; a Python source may break the line after the comma).
 CITATION = re.compile(r"modelling\.md,\s*((?:'[^'\n]+'(?:,\s*)?)+)")
-#: References to things outside the repository.
-OUTSIDE = re.compile(r"paper-notes|/work/|/tmp/bash_jobs")
+#: References to things outside the repository: notes a clone does not have, this machine's paths, the numbers of
+#: an issue tracker.
+OUTSIDE = re.compile(r"paper-notes|/work/|/tmp/bash_jobs|\bissues? #?\d+\b", re.IGNORECASE)
 SUFFIXES = {".py", ".md", ".yaml", ".ipynb", ".urdf", ".toml", ".c", ".cfg", ".txt"}
 
 
