@@ -1,7 +1,8 @@
 """A posteriori check of the paper's stability claim (Section 4.3, eqs. 39-51) on one LTASMC run.
 
 Pure post-processing of a run's time series (``SimulationResult.timeseries``): nothing is simulated here.
-What is checked, and how:
+The formulas are pure functions of arrays in :mod:`drake_vsadmit.analysis.lyapunov`; this module evaluates
+them along a run.  What is checked, and how:
 
 - **Lyapunov function (44):** V(t) = ½ rᵀr + ½ (k − k̄)ᵀ(k − k̄) from the logged sliding variable r (px/s)
   and adaptive gains k (px/s²).  Eq. (44) adds px²/s² and px²/s⁴ (and k̇ = |r| − μ k of (34) needs a unit
@@ -62,6 +63,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_vsadmit.analysis.lyapunov import (
+    BoundCheck,
+    central_difference,
+    check_bound,
+    disturbance_torque,
+    lyapunov_function,
+    mbar_on_range,
+    sliding_variable_bound,
+    theta_consistent,
+    theta_paper,
+    zeta_of,
+)
 from drake_vsadmit.analysis.metrics import STEADY_WINDOW_S
 from drake_vsadmit.config import Config
 from drake_vsadmit.files.atomic import json_safe
@@ -74,161 +87,6 @@ DEFAULT_STRIDE = 5
 DEFAULT_WINDOW_S = STEADY_WINDOW_S
 #: Start of the "after the t = 3 s transient" sample set [s].
 AFTER_TRANSIENT_S = 3.5
-
-
-# ----------------------------------------------------------------------------------------------------------
-# Pure functions
-
-
-def lyapunov_function(r: np.ndarray, k: np.ndarray, k_bar: np.ndarray | float) -> np.ndarray:
-    """V = ½ rᵀr + ½ (k − k̄)ᵀ(k − k̄) (eq. 44), per sample: r, k (N, m) -> (N,)."""
-    r = np.atleast_2d(r)
-    dk = np.atleast_2d(k) - np.asarray(k_bar, dtype=float)
-    return 0.5 * np.sum(r * r, axis=1) + 0.5 * np.sum(dk * dk, axis=1)
-
-
-def central_difference(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """dy/dt by central differences (y[j+1] − y[j−1]) / (t[j+1] − t[j−1]); NaN at the two end samples."""
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    out = np.full(y.shape, np.nan)
-    if len(t) >= 3:
-        dt = (t[2:] - t[:-2]).reshape((-1,) + (1,) * (y.ndim - 1))
-        out[1:-1] = (y[2:] - y[:-2]) / dt
-    return out
-
-
-def _mbar_range(J_s: np.ndarray, M: np.ndarray, rcond: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
-    """Nonzero eigenvalues of M̄ = J_s⁺ᵀ M J_s⁺ (ascending) and an orthonormal basis U of range(J_s)."""
-    U, S, Vt = np.linalg.svd(J_s, full_matrices=False)
-    keep = S > rcond * S[0]
-    U, S, Vt = U[:, keep], S[keep], Vt[keep]
-    A = (Vt @ M @ Vt.T) / np.outer(S, S)
-    return np.linalg.eigvalsh(0.5 * (A + A.T)), U
-
-
-def mbar_nonzero_eigenvalues(J_s: np.ndarray, M: np.ndarray, rcond: float = 1e-10) -> np.ndarray:
-    """Nonzero eigenvalues (ascending) of M̄ = J_s⁺ᵀ M J_s⁺ (eq. 11), i.e. of M̄ restricted to range(J_s).
-
-    With the thin SVD J_s = U Σ Vᵀ (singular values below rcond·σ_max dropped), J_s⁺ = V Σ⁻¹ Uᵀ and
-    M̄ = U (Σ⁻¹ Vᵀ M V Σ⁻¹) Uᵀ, so they are the eigenvalues of the rank × rank matrix Σ⁻¹ Vᵀ M V Σ⁻¹.
-    Units: kg·m²/px² for J_s in px/rad and M in kg·m².
-    """
-    return _mbar_range(np.asarray(J_s, dtype=float), np.asarray(M, dtype=float), rcond)[0]
-
-
-def theta_paper(phi: np.ndarray, mu: np.ndarray, lam_max_mbar: np.ndarray | float) -> np.ndarray:
-    """Θ = min(2 λ_min(Φ) / λ_max(M̄), λ_min(μ)) (eq. 47), as written: mixes 1/s with px²/(kg·m²·s)."""
-    return np.minimum(2.0 * np.min(phi) / np.asarray(lam_max_mbar, dtype=float), np.min(mu))
-
-
-def theta_consistent(phi: np.ndarray, mu: np.ndarray) -> float:
-    """Θ_c = min(2 λ_min(Φ), λ_min(μ)) [1/s]: what the steps of (47) give with V of (44) as written."""
-    return float(min(2.0 * np.min(phi), np.min(mu)))
-
-
-def zeta_of(k_bar: np.ndarray, mu: np.ndarray) -> float:
-    """ζ = ½ k̄ᵀ diag(μ) k̄ (eq. 47)."""
-    k_bar = np.asarray(k_bar, dtype=float)
-    return float(0.5 * np.sum(np.asarray(mu, dtype=float) * k_bar * k_bar))
-
-
-def disturbance_torque(
-    tau_cmd: np.ndarray,
-    tau_applied: np.ndarray,
-    tau_min: Sequence[float] | np.ndarray,
-    tau_max: Sequence[float] | np.ndarray,
-    saturation_enabled: bool,
-) -> np.ndarray:
-    """τ_d = tau_applied − sat(tau_cmd) [Nm] (eq. 1-2); sat is the identity when saturation is disabled."""
-    tau_cmd = np.asarray(tau_cmd, dtype=float)
-    sat = np.clip(tau_cmd, np.asarray(tau_min), np.asarray(tau_max)) if saturation_enabled else tau_cmd
-    return np.asarray(tau_applied, dtype=float) - sat
-
-
-def sliding_variable_bound(zeta: float, lam_min_theta: float, epsilon: float = 0.5) -> float:
-    """sqrt(2 ζ / (λ_min(M̄) Θ (1 − ε))) (eq. 49); pass lam_min_theta = Θ_c for the unit-consistent bound."""
-    if not 0.0 < epsilon < 1.0:
-        raise ValueError(f"epsilon must be in (0, 1), got {epsilon}")
-    if not lam_min_theta > 0:
-        return math.inf if zeta > 0 else math.nan
-    return math.sqrt(2.0 * zeta / (lam_min_theta * (1.0 - epsilon)))
-
-
-def _distinct_worst(t: np.ndarray, values: np.ndarray, n: int, separation_s: float) -> np.ndarray:
-    """Times of the n largest positive values, greedily at least separation_s apart."""
-    order = np.argsort(-values)
-    chosen: list[float] = []
-    for j in order:
-        if len(chosen) >= n or not values[j] > 0:
-            break
-        if all(abs(t[j] - c) >= separation_s for c in chosen):
-            chosen.append(float(t[j]))
-    return np.asarray(chosen)
-
-
-@dataclass
-class BoundCheck:
-    """V̇ + Θ V ≤ ζ (eq. 39/47) over one set of samples."""
-
-    name: str
-    t_start_s: float
-    t_end_s: float
-    n_samples: int
-    #: Fraction of the samples where V̇ + ΘV − ζ ≤ rtol·(ΘV + ζ) (rtol = 0: the bound as stated).
-    fraction_holds: float
-    #: max (V̇ + ΘV − ζ); positive = violated.
-    max_violation: float
-    #: max (V̇ + ΘV − ζ) / (ΘV + ζ).
-    max_relative_violation: float
-    #: Times [s] of the largest violations, distinct events (≥ separation apart), largest first.
-    t_worst_s: np.ndarray
-    #: min (ζ − V̇) / V: the largest constant Θ for which the bound holds at every sample of the set [1/s].
-    theta_observed: float
-
-
-def check_bound(
-    t: np.ndarray,
-    V: np.ndarray,
-    V_dot: np.ndarray,
-    theta: np.ndarray | float,
-    zeta: float,
-    mask: np.ndarray | None = None,
-    name: str = "",
-    rtol: float = 0.0,
-    n_worst: int = 5,
-    separation_s: float = 0.05,
-) -> BoundCheck:
-    """Check V̇ + Θ V ≤ ζ at the samples of ``mask`` (default: all) where V̇ is finite."""
-    t = np.asarray(t, dtype=float)
-    theta = np.broadcast_to(np.asarray(theta, dtype=float), t.shape)
-    sel = np.isfinite(V_dot) & np.isfinite(V) & np.isfinite(theta)
-    if mask is not None:
-        sel &= mask
-    tw, Vw, Vdw, thw = t[sel], V[sel], V_dot[sel], theta[sel]
-    n = len(tw)
-    if n == 0:
-        return BoundCheck(name, math.nan, math.nan, 0, math.nan, math.nan, math.nan, np.zeros(0), math.nan)
-    scale = thw * Vw + zeta
-    excess = Vdw + thw * Vw - zeta
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.where(scale > 0, excess / scale, np.where(excess > 0, np.inf, 0.0))
-        rate = np.where(Vw > 0, (zeta - Vdw) / Vw, np.inf)
-    return BoundCheck(
-        name=name,
-        t_start_s=float(tw[0]),
-        t_end_s=float(tw[-1]),
-        n_samples=int(n),
-        fraction_holds=float(np.mean(excess <= rtol * scale)),
-        max_violation=float(np.max(excess)),
-        max_relative_violation=float(np.max(rel)),
-        t_worst_s=_distinct_worst(tw, excess, n_worst, separation_s),
-        theta_observed=float(np.min(rate)),
-    )
-
-
-# ----------------------------------------------------------------------------------------------------------
-# The report
 
 
 @dataclass
@@ -384,7 +242,7 @@ def _evaluate_model(model: ArmModel, run: _Aligned, stride: int) -> _ModelAlongR
     G = np.empty((n_eval, run.r.shape[1], run.q.shape[1]))
     for a, j in enumerate(idx):
         fd = model.evaluate(run.q[j], run.v[j], run.s[j], run.Z[j])
-        eig, U = _mbar_range(fd.J_s, fd.M)
+        eig, U = mbar_on_range(fd.J_s, fd.M)
         lam_min[a], lam_max[a] = eig[0], eig[-1]
         nr = np.linalg.norm(run.r[j])
         out_of_range[a] = np.linalg.norm(run.r[j] - U @ (U.T @ run.r[j])) / nr if nr > 0 else 0.0
