@@ -435,10 +435,10 @@ def run_child(kind: str, spec: dict, tree: Path | None = None) -> dict:
     """One child process (``python -P -m benchmarks.bench --child KIND SPEC``), its result and its wall time.
 
     ``-P`` keeps the working directory off ``sys.path``, so the package ``drake_vsadmit`` is the one of ``tree``
-    (first on ``PYTHONPATH``, and the working directory) when given, else this checkout's or the installed one;
-    ``benchmarks`` is this checkout's."""
+    (first on ``PYTHONPATH``, and the working directory) when given, else the one the caller's ``PYTHONPATH``
+    names, else this checkout's; ``benchmarks`` is this checkout's unless one of those has its own."""
     path = [str(tree)] if tree else []
-    path += [str(REPO), *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
+    path += [*filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep)), str(REPO)]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
     start = time.perf_counter()
     proc = subprocess.run(
