@@ -195,6 +195,13 @@ class FaultsConfig:
     force_dropouts_s: list[list[float]] = field(default_factory=list)
     #: Each joint gives this fraction of the torque it is sent (a weak actuator); [] for all 1.
     joint_torque_scale: list[float] = field(default_factory=list)
+    #: The LCM links of ``vsadmit cell`` / ``vsadmit control`` (a one-process run has none): each status (cell to
+    #: controller) and each command (controller to cell) is lost with this probability, from the seed, and
+    #: arrives this much later [s of the cell's time] (docs/deploy.md, 'Faults of the network').
+    status_drop_probability: float = 0.0
+    status_delay_s: float = 0.0
+    command_drop_probability: float = 0.0
+    command_delay_s: float = 0.0
 
     def validate(self, *, n_points: int, n_joints: int, rendered_camera: bool = False) -> None:
         """Raise :class:`ConfigError` naming the first invalid field; features are numbered 1..``n_points``,
@@ -222,3 +229,7 @@ class FaultsConfig:
         windows("faults.force_dropouts_s", self.force_dropouts_s, 2)
         if self.joint_torque_scale:
             vector("faults.joint_torque_scale", self.joint_torque_scale, n_joints, each=nonnegative)
+        for link in ("status", "command"):
+            p = getattr(self, f"{link}_drop_probability")
+            require(finite(p) and 0.0 <= p < 1.0, f"faults.{link}_drop_probability", p, "a probability in [0, 1)")
+            nonnegative(f"faults.{link}_delay_s", getattr(self, f"{link}_delay_s"))

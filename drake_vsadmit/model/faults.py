@@ -68,13 +68,14 @@ def force_offset_N(t: float, bias_N: float, drift_N_per_s: float) -> float:
 
 
 class FrameDrops:
-    """Which camera frames are lost: frame n with probability p, independently, from (seed, n) alone."""
+    """Which camera frames (or, on another ``stream``, messages) are lost: frame n with probability p,
+    independently, from (seed, stream, n) alone."""
 
-    def __init__(self, probability: float, seed: int):
+    def __init__(self, probability: float, seed: int, stream: int = FAULT_STREAM):
         if not 0.0 <= probability < 1.0:
             raise ValueError(f"FrameDrops: probability must be in [0, 1), got {probability}")
         self._p = float(probability)
-        self._noise = SeededNoise(seed, FAULT_STREAM, 1)
+        self._noise = SeededNoise(seed, stream, 1)
 
     def dropped(self, frame_index: int) -> bool:
         if self._p == 0.0:

@@ -13,6 +13,9 @@ CAMERA_STREAM = 1
 FORCE_STREAM = 2
 TORQUE_STREAM = 3
 FAULT_STREAM = 4
+#: The LCM links' message losses (faults.status_drop_probability, faults.command_drop_probability).
+STATUS_LOSS_STREAM = 5
+COMMAND_LOSS_STREAM = 6
 
 
 class SeededNoise:

@@ -33,8 +33,17 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_vsadmit.config import Config
 from drake_vsadmit.files.atomic import savez_atomic
+from drake_vsadmit.model.noise import STATUS_LOSS_STREAM
 from drake_vsadmit.model.robot import ArmModel
-from drake_vsadmit.running.lcm_link import Arrivals, PeerGoneError, make_bus, pump_until
+from drake_vsadmit.running.lcm_link import (
+    RAW_SUFFIX,
+    Arrivals,
+    FaultyLink,
+    PeerGoneError,
+    flush,
+    make_bus,
+    pump_until,
+)
 from drake_vsadmit.running.signals import TIMESERIES_KEYS
 from drake_vsadmit.running.simulate import forward_kinematics, timeseries_from_log
 from drake_vsadmit.station.cell import AddSimulatedCell, Cell
@@ -67,6 +76,8 @@ class CellProcess:
     log_rows: dict[str, slice]
     log_sink: object
     commands: Arrivals
+    #: The status link's faults (faults.status_*), when there are any.
+    links: tuple[FaultyLink, ...] = ()
 
 
 def build_cell_process(config: Config, url: str | None = None) -> CellProcess:
@@ -86,7 +97,13 @@ def build_cell_process(config: Config, url: str | None = None) -> CellProcess:
         adds_gravity=config.robot.driver_adds_gravity,
     )
     driver.set_name("driver")
-    channels = channels_of(config)
+    channels, links = channels_of(config), ()
+    f = config.faults
+    if f.status_drop_probability or f.status_delay_s:
+        link = FaultyLink(url or config.lcm.url, channels.status, drop_probability=f.status_drop_probability,
+                          delay_s=f.status_delay_s, seed=config.seed, stream=STATUS_LOSS_STREAM,
+                          realtime_rate=config.simulation.simulator.target_realtime_rate or 1.0)  # fmt: skip
+        channels, links = replace(channels, status=channels.status + RAW_SUFFIX), (link,)
     adaptors = AddCellLcm(
         builder,
         measurements=cell.measurements,
@@ -118,7 +135,7 @@ def build_cell_process(config: Config, url: str | None = None) -> CellProcess:
     robot.plant.SetPositions(plant_context, robot.arm, np.asarray(config.robot.q0_rad))
     robot.plant.SetVelocities(plant_context, robot.arm, np.asarray(config.robot.v0_rad_per_s))
     commands = Arrivals(adaptors.command_subscriber, adaptors.command_time, simulator.get_mutable_context())
-    return CellProcess(config, diagram, simulator, cell, adaptors, lcm, rows, sink, commands)
+    return CellProcess(config, diagram, simulator, cell, adaptors, lcm, rows, sink, commands, links)
 
 
 def _publish(proc: CellProcess, last_frame_time: list) -> None:
@@ -143,9 +160,8 @@ def _hello(proc: CellProcess, timeout_s: float) -> None:
     give_up = time.perf_counter() + timeout_s
     while proc.commands.count == 0:
         status.ForcedPublish(status.GetMyContextFromRoot(context))
-        if not pump_until(
-            proc.lcm, proc.commands, lambda: proc.commands.count > 0, min(give_up, time.perf_counter() + 0.01)
-        ):
+        until = min(give_up, time.perf_counter() + 0.01)
+        if not pump_until(proc.lcm, proc.commands, lambda: proc.commands.count > 0, until, links=proc.links):
             if time.perf_counter() > give_up:
                 raise PeerGoneError(f"no command from the controller within {timeout_s:g} s of starting")
     take_new_messages([proc.adaptors.command_subscriber], context)
@@ -184,7 +200,7 @@ def run_cell_loop(proc: CellProcess, duration_s: float, lockstep: bool, ticks: C
         stamp = (k - 0.5) * T  # the command answering the status of t_k (stamps are whole µs)
         waited = time.perf_counter()
         deadline = waited + c.lcm.peer_timeout_s if lockstep else wall0 + (k * T + c.lcm.command_wait_s) / rate
-        on_time = pump_until(proc.lcm, proc.commands, lambda s=stamp: proc.commands.seen(s), deadline)
+        on_time = pump_until(proc.lcm, proc.commands, lambda s=stamp: proc.commands.seen(s), deadline, links=proc.links)
         if lockstep and not on_time:
             raise PeerGoneError(f"no command for t = {k * T:.4f} s within {c.lcm.peer_timeout_s:g} s (lockstep)")
         started = time.perf_counter()
@@ -194,11 +210,25 @@ def run_cell_loop(proc: CellProcess, duration_s: float, lockstep: bool, ticks: C
         ticks.wait_s.append(started - waited)
         ticks.step_s.append(time.perf_counter() - started)
         if not lockstep:
-            pause = wall0 + (k + 1) * T / rate - time.perf_counter()
-            if pause > 0:
-                time.sleep(pause)
-    _publish(proc, last_frame)  # the status of t_N: the controller's last tick
+            next_tick = wall0 + (k + 1) * T / rate
+            if proc.links:  # keep forwarding the delayed messages
+                pump_until(proc.lcm, proc.commands, lambda: False, next_tick, links=proc.links)
+            elif next_tick > time.perf_counter():
+                time.sleep(next_tick - time.perf_counter())
+    _last_status(proc, last_frame, N * T, lockstep)
     return ticks
+
+
+def _last_status(proc: CellProcess, last_frame: list, t_end_s: float, lockstep: bool) -> None:
+    """The status of t_N, the controller's last tick: in real time sent again every 10 ms until its answer comes
+    (a lost last status would leave the controller waiting), for at most lcm.peer_timeout_s."""
+    _publish(proc, last_frame)
+    give_up = time.perf_counter() + proc.config.lcm.peer_timeout_s
+    while not lockstep and not proc.commands.seen(t_end_s - 5e-7) and time.perf_counter() < give_up:
+        if not pump_until(proc.lcm, proc.commands, lambda: proc.commands.seen(t_end_s - 5e-7),
+                          time.perf_counter() + 0.01, links=proc.links):  # fmt: skip
+            _publish(proc, last_frame)
+    flush(proc.lcm, proc.commands, proc.links)
 
 
 def cell_timeseries(proc: CellProcess) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -258,10 +288,11 @@ def run_cell(config: Config, out_dir: Path, *, lockstep: bool = False, url: str 
     ticks = CellTicks([], [], [])
     try:
         run_cell_loop(proc, config.simulation.duration_s, lockstep, ticks)
-    except PeerGoneError as e:
+    except Exception as e:  # kept, not hidden: the folder says what stopped the cell, when and where
         metrics["status"] = STATUS_FAILED
         t = proc.simulator.get_context().get_time()
-        metrics["failure"] = {"reason": str(e), "time_s": t, "system": "cell", "kind": "PeerGoneError"}
+        reason = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        metrics["failure"] = {"reason": reason, "time_s": t, "system": "cell", "kind": type(e).__name__}
     wall = time.perf_counter() - start
     ts, driver = cell_timeseries(proc)
     if len(ts["t"]):
@@ -272,6 +303,7 @@ def run_cell(config: Config, out_dir: Path, *, lockstep: bool = False, url: str 
         hold_ticks=int(np.sum(driver["holding"] > 0.5)),
         first_hold_s=float(ts["t"][np.argmax(driver["holding"] > 0.5)]) if np.any(driver["holding"] > 0.5) else None,
         commands_late=int(len(ticks.on_time) - sum(ticks.on_time)),
+        status_link={link.channel: link.counts() for link in proc.links},
         case=config.case,
         controller=config.controller,
         seed=config.seed,

@@ -5,8 +5,10 @@ The diagram is :func:`drake_vsadmit.station.control.AddVisionAdmittanceControl` 
 the cell's first status (the hello, stamped -T) and answers with its start-up torque; then for each newer
 status, stamped t_k: make every subscriber take its newest message, advance to t_k (the log samples its inputs
 there), run the events of t_k (the controller computes tau_k from the status of t_k), publish the command
-stamped t_k.  A status that never came (lost, or overtaken by a newer one) leaves its tick to run on the held
-measurements of the last one.
+stamped t_k.  A status that never came (lost, or overtaken by a newer one while the controller computed) is a
+tick the controller does not compute: its clock jumps to the newer status (``Initialize`` without the
+initialization events), so the admittance model, the ADM and the adaptive gains advance one period per answered
+status, and a controller that fell behind catches up at once instead of computing every tick it missed.
 
 Per processed status the run folder's ``lcm_ticks.npz`` holds the wall times (status handled, command
 published), the compute time, lost statuses before it and the age of the features and wrench it used; the
@@ -18,17 +20,26 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import InitializeParams, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_vsadmit.config import Config
+from drake_vsadmit.model.noise import COMMAND_LOSS_STREAM
 from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.running.lcm_cell import channels_of, fill_unknown
-from drake_vsadmit.running.lcm_link import Arrivals, PeerGoneError, make_bus, pump_until
+from drake_vsadmit.running.lcm_link import (
+    RAW_SUFFIX,
+    Arrivals,
+    FaultyLink,
+    PeerGoneError,
+    flush,
+    make_bus,
+    pump_until,
+)
 from drake_vsadmit.running.simulate import forward_kinematics, timeseries_from_log
 from drake_vsadmit.station.control import AddVisionAdmittanceControl, VisionAdmittanceControl
 from drake_vsadmit.station.diagram import STATE_LOG, add_log_sink, log_ports
@@ -46,6 +57,8 @@ class ControlProcess:
     log_rows: dict[str, slice]
     log_sink: object
     statuses: Arrivals
+    #: The command link's faults (faults.command_*), when there are any.
+    links: tuple[FaultyLink, ...] = ()
 
 
 def build_control_process(config: Config, url: str | None = None) -> ControlProcess:
@@ -53,7 +66,13 @@ def build_control_process(config: Config, url: str | None = None) -> ControlProc
     config.validate()
     builder = DiagramBuilder()
     lcm = make_bus(builder, config, url, "vsadmit control")
-    channels = channels_of(config)
+    channels, links = channels_of(config), ()
+    f = config.faults
+    if f.command_drop_probability or f.command_delay_s:
+        link = FaultyLink(url or config.lcm.url, channels.command, drop_probability=f.command_drop_probability,
+                          delay_s=f.command_delay_s, seed=config.seed, stream=COMMAND_LOSS_STREAM,
+                          realtime_rate=config.simulation.simulator.target_realtime_rate or 1.0)  # fmt: skip
+        channels, links = replace(channels, command=channels.command + RAW_SUFFIX), (link,)
     model = ArmModel.from_config(config)
     n_W = np.array([0.0, 0.0, 1.0])  # the plane's normal: drake_vsadmit.model.robot.add_robot_and_surface's
     adaptors = AddControlLcm(
@@ -76,7 +95,7 @@ def build_control_process(config: Config, url: str | None = None) -> ControlProc
     diagram.set_name("vsadmit_control_" + config.controller)
     simulator = Simulator(diagram)
     statuses = Arrivals(adaptors.status_subscriber, adaptors.status_time, simulator.get_mutable_context())
-    return ControlProcess(config, diagram, simulator, control, adaptors, lcm, rows, sink, statuses)
+    return ControlProcess(config, diagram, simulator, control, adaptors, lcm, rows, sink, statuses, links)
 
 
 @dataclass
@@ -105,7 +124,10 @@ def _publish_command(proc: ControlProcess) -> None:
 
 def _start(proc: ControlProcess, timeout_s: float) -> None:
     """Wait for the cell's hello, initialize from it, answer with the start-up torque."""
-    if not pump_until(proc.lcm, proc.statuses, lambda: proc.statuses.count > 0, time.perf_counter() + timeout_s):
+    started = pump_until(
+        proc.lcm, proc.statuses, lambda: proc.statuses.count > 0, time.perf_counter() + timeout_s, links=proc.links
+    )
+    if not started:
         raise PeerGoneError(f"no status from the cell within {timeout_s:g} s of starting")
     context = proc.simulator.get_mutable_context()
     take_new_messages(proc.adaptors.subscribers, context)
@@ -127,13 +149,17 @@ def run_control_loop(proc: ControlProcess, duration_s: float, ticks: ControlTick
     while last_k < N:
         newer = (last_k + 0.5) * T  # a status of a later tick than the last answered (stamps are whole µs)
         if not pump_until(
-            proc.lcm, proc.statuses, lambda t=newer: proc.statuses.seen(t), time.perf_counter() + timeout
-        ):
+            proc.lcm, proc.statuses, lambda t=newer: proc.statuses.seen(t), time.perf_counter() + timeout,
+            links=proc.links,
+        ):  # fmt: skip
             raise PeerGoneError(f"no status from the cell for {timeout:g} s after t = {max(last_k, 0) * T:.4f} s")
         status_wall = proc.statuses.walls_s[-1]
         started = time.perf_counter()
         k = int(round(proc.statuses.newest_s / T))
         take_new_messages(proc.adaptors.subscribers, context)
+        if last_k >= 0 and k > last_k + 1:  # statuses never came: those ticks are not computed, the clock jumps
+            context.SetTime(k * T)
+            proc.simulator.Initialize(InitializeParams(suppress_initialization_events=True))
         proc.simulator.AdvanceTo(k * T)
         proc.simulator.AdvancePendingEvents()
         _publish_command(proc)
@@ -147,6 +173,7 @@ def run_control_loop(proc: ControlProcess, duration_s: float, ticks: ControlTick
         ticks.compute_s.append(done - started)
         ticks.lost_before.append(k - last_k - 1)
         last_k = k
+    flush(proc.lcm, proc.statuses, proc.links)
     return ticks
 
 
@@ -212,6 +239,7 @@ def run_control(config: Config, out_dir: Path, *, url: str | None = None) -> dic
     metrics.update(wall_time_s=wall, sim_time_s=proc.simulator.get_context().get_time(), case=config.case,
                    controller=config.controller, seed=config.seed)  # fmt: skip
     metrics["realtime"] = realtime_summary(ticks)
+    metrics["command_link"] = {link.channel: link.counts() for link in proc.links}
     write_run(out_dir, config, metrics, ts)
     write_ticks(out_dir, {**ticks.arrays(), "status_stamp_s": proc.statuses.arrays()["stamp_s"],
                           "status_handled_wall_s": proc.statuses.arrays()["wall_s"]})  # fmt: skip

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,12 +83,71 @@ class Arrivals:
         return {"stamp_s": np.array(self.stamps_s), "wall_s": np.array(self.walls_s)}
 
 
-def pump_until(lcm, watch: Arrivals, done, deadline_wall_s: float, poll_s: float = 2e-5) -> bool:
+#: A sender whose link has faults publishes on ``channel + RAW_SUFFIX``; its FaultyLink forwards to ``channel``.
+RAW_SUFFIX = "__SENT"
+
+
+class FaultyLink:
+    """The network between one sender and the bus, for one channel: message n (n = 0, 1, ... as sent) is lost
+    with ``drop_probability``, from (seed, stream, n) alone (:class:`~drake_vsadmit.model.faults.FrameDrops`), and
+    the others arrive ``delay_s`` later (of the cell's time; divided by the real-time rate on the wall clock).
+
+    It listens on ``channel + RAW_SUFFIX`` with its own DrakeLcm on the same URL and republishes on ``channel``;
+    :meth:`pump` forwards what is due (the process loops call it while they wait)."""
+
+    def __init__(self, url: str, channel: str, *, drop_probability: float, delay_s: float, seed: int, stream: int,
+                 realtime_rate: float = 1.0):  # fmt: skip
+        from pydrake.lcm import DrakeLcm  # noqa: PLC0415
+
+        from drake_vsadmit.model.faults import FrameDrops  # noqa: PLC0415
+
+        self.lcm, self.channel = DrakeLcm(url), channel
+        self._drops = FrameDrops(drop_probability, seed, stream)
+        self._delay_wall_s = delay_s / realtime_rate
+        self._queue: deque = deque()
+        self.received = self.dropped = self.forwarded = 0
+        self.lcm.Subscribe(channel + RAW_SUFFIX, self._on_message)
+
+    def _on_message(self, data: bytes) -> None:
+        n, self.received = self.received, self.received + 1
+        if n > 0 and self._drops.dropped(n):  # the first message, the handshake's, is never lost
+            self.dropped += 1
+            return
+        self._queue.append((time.perf_counter() + self._delay_wall_s, data))
+
+    def pump(self) -> None:
+        self.lcm.HandleSubscriptions(0)
+        now = time.perf_counter()
+        while self._queue and self._queue[0][0] <= now:
+            self.lcm.Publish(self.channel, self._queue.popleft()[1])
+            self.forwarded += 1
+
+    @property
+    def pending(self) -> int:
+        return len(self._queue)
+
+    def counts(self) -> dict[str, int]:
+        return {"sent": self.received, "dropped": self.dropped, "forwarded": self.forwarded}
+
+
+def flush(lcm, watch: Arrivals, links: tuple[FaultyLink, ...], timeout_s: float = 2.0) -> None:
+    """Forward what the links still hold (the delayed messages of the last ticks) before the process ends."""
+    give_up = time.perf_counter() + timeout_s
+    while any(link.pending for link in links) and time.perf_counter() < give_up:
+        pump_until(lcm, watch, lambda: False, time.perf_counter() + 1e-3, links=links)
+
+
+def pump_until(
+    lcm, watch: Arrivals, done, deadline_wall_s: float, poll_s: float = 2e-5, links: tuple[FaultyLink, ...] = ()
+) -> bool:
     """Handle messages until ``done()`` or the wall clock passes ``deadline_wall_s``; whether ``done()``.
 
     Polls (HandleSubscriptions takes whole milliseconds as its timeout) with short sleeps, and waits in
-    1 ms steps while the deadline is far; ``watch`` is polled in every round."""
+    1 ms steps while the deadline is far (0.1 ms with ``links``, whose delayed messages it forwards); ``watch``
+    is polled in every round."""
     while True:
+        for link in links:
+            link.pump()
         lcm.HandleSubscriptions(0)
         watch.poll()  # every time: the simulator's own pump may have handled a message while it advanced
         if done():
@@ -95,7 +155,7 @@ def pump_until(lcm, watch: Arrivals, done, deadline_wall_s: float, poll_s: float
         remaining = deadline_wall_s - time.perf_counter()
         if remaining <= 0:
             return False
-        if remaining > 2e-3:
+        if remaining > 2e-3 and not links:
             lcm.HandleSubscriptions(1)
         else:
             time.sleep(poll_s)

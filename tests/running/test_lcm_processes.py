@@ -174,3 +174,33 @@ def test_cell_holds_the_arm_when_the_controller_is_killed_mid_contact(tmp_path):
     F_d = ts["F_d"].max()
     assert ts["F_n"][(ts["t"] >= 0.9) & (ts["t"] < 1.0)].max() > 0.2 * F_d, "no contact before the kill"
     assert ts["F_n"][killed].max() < 2.0 * F_d
+
+
+def test_lost_statuses_and_late_commands_are_counted_and_survived(tmp_path):
+    """Stretched real time, 0.4 s: 10 % of the statuses lost, every command 2 ms late (faults: entries).
+
+    Predicted: of the ~400 statuses the link loses Binomial(400, 0.1) ≈ 40 ± 6, each a tick the controller
+    skips (it answers the next one), so lost_statuses >= the link's count.  A command 2 ms late (20 ms of wall
+    time at the stretch 0.1) arrives after the cell stopped waiting for it (0.3 ms), so every tick applies an
+    older one: at least 1 tick old, and 2 ms or more in the median (a cell running behind its schedule on a loaded
+    machine sees fewer ticks in the 20 ms; the controller's compute adds ticks); the driver holds only where the
+    age exceeds the 50 ms expiry."""
+    url = bus_url()
+    faults = ["--set", "faults.status_drop_probability=0.1", "--set", "faults.command_delay_s=0.002"]
+    common = ["--duration", "0.4", "--lcm-url", url, *STRETCHED, *faults]
+    cell = vsadmit("cell", *common, "--out", str(tmp_path / "cell"))
+    control = vsadmit("control", *common, "--out", str(tmp_path / "control"))
+    (rc_control, err_control), (rc_cell, err_cell) = finish(control), finish(cell)
+    assert (rc_cell, rc_control) == (0, 0), err_cell + err_control
+    cell_metrics, control_metrics = load_metrics(tmp_path / "cell"), load_metrics(tmp_path / "control")
+    dropped = cell_metrics["status_link"]["VSADMIT_STATUS"]["dropped"]
+    assert 20 <= dropped <= 60  # 40 ± 3.3 sigma
+    assert control_metrics["realtime"]["lost_statuses"] >= dropped - 1  # the last status is re-sent until answered
+    ticks = np.load(tmp_path / "cell" / "lcm_ticks.npz")
+    t, stamp = np.load(tmp_path / "cell" / "timeseries.npz")["t"], ticks["command_time_s"]
+    age_ms = 1e3 * (t[1:] - 1e-3 - stamp[1:])  # row k: the command the driver latched at t_k-1
+    answered = stamp[1:] >= 0.0  # not the start-up command (the handshake's, stamped -T)
+    assert answered.sum() > 300
+    assert age_ms[answered].min() >= 1.0 - 1e-6 and np.median(age_ms[answered]) >= 2.0 - 1e-6
+    held = ticks["holding"][1:] > 0.5  # row k: the latch of t_k-1, like the age
+    assert np.all(age_ms[held] > 50.0) and held.mean() < 0.05  # the watchdog held exactly where it had to
