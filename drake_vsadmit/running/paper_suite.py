@@ -34,7 +34,6 @@ def case1_noise_changes() -> dict[str, object]:
         changes[dotted] = value
     return changes
 
-
 PAPER_CONTROLLERS = ("ltasmc", "asmc", "pvfc")
 #: Controllers compared in each case by ``vsadmit compare``.
 CASE_CONTROLLERS = {"1": ("ltasmc", "asmc", "pvfc"), "2": ("ltasmc", "ltasmc-noadm"), "3": ("ltasmc", "asmc", "pvfc")}

@@ -64,10 +64,7 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("e_c", "px", "(m,)", AT_T_K_MINUS_1, "feature error the law drives to zero (e_c; s - s_d for PVFC)"),
     Signal("valid", "1", "(N,)", AT_T_K_MINUS_1, "1 where the feature was seen in the frame s holds, else 0"),
     Signal(
-        "feature_age_s",
-        "s",
-        "()",
-        AT_T_K,
+        "feature_age_s", "s", "()", AT_T_K,
         "age t_k - (time the held frame was taken) of the features the controller uses at t_k",
     ),  # fmt: skip
 )
