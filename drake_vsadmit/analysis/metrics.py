@@ -56,6 +56,8 @@ METRICS: dict[str, Metric] = {
         Metric("rms_tangential_error_m", "rms tangential error, steady window", "m"),
         Metric("max_error_vs_reference_m", "max ‖p − p_r‖, steady window", "m"),
         Metric("rms_tangential_force_N", "rms contact force along the plane (friction), steady window", "N"),
+        Metric("min_normal_force_N", "min F_n, steady window", "N"),
+        Metric("contact_lost_s", "time out of contact after first contact in the force phase", "s", "{:.3f}"),
         Metric("torque_total_variation_Nm_per_s", "torque total variation", "Nm/s"),
         Metric("torque_power_above_50Hz_Nm2", "torque power above 50 Hz", "Nm²"),
         Metric("max_abs_torque_Nm", "max |τ| commanded", "Nm"),
@@ -173,12 +175,13 @@ STEADY_METRICS = (
     "rms_tangential_error_m",
     "max_error_vs_reference_m",
     "rms_tangential_force_N",
+    "min_normal_force_N",
     "torque_total_variation_Nm_per_s",
     "torque_power_above_50Hz_Nm2",
     "steady_window_start_s",
     "steady_window_end_s",
 )
-FORCE_PHASE_METRICS = ("final_force_error_N", "force_convergence_time_s")
+FORCE_PHASE_METRICS = ("final_force_error_N", "force_convergence_time_s", "contact_lost_s")
 #: Key of metrics.json: metric -> why it is null (the run does not cover its window).
 NOT_COVERED_KEY = "not_covered"
 
@@ -246,6 +249,8 @@ def compute_metrics(
         "rms_tangential_error_m": _rms(tangential[w]),
         "max_error_vs_reference_m": _max(np.linalg.norm(ts["p_tool"][w] - ts["p_r"][w], axis=1)),
         "rms_tangential_force_N": _rms(ts["F_t"][w]) if "F_t" in ts else math.nan,
+        "min_normal_force_N": float(np.min(ts["F_n"][w])) if w.any() else math.nan,
+        "contact_lost_s": contact_lost_time(t, ts["F_n"], config.trajectory.force_start_s),
         "torque_total_variation_Nm_per_s": torque_total_variation(t[w], ts["tau_cmd"][w]) if w.sum() > 1 else math.nan,
         "max_abs_torque_Nm": float(np.max(np.abs(ts["tau_cmd"]))),
         "saturated_fraction": saturated_fraction(ts["tau_cmd"], lo, hi),
@@ -283,6 +288,23 @@ def torque_power_above(t: np.ndarray, tau: np.ndarray, cutoff_hz: float = CHATTE
     X[f <= cutoff_hz] = 0.0
     hp = np.fft.irfft(X, n=len(t), axis=0)
     return float(np.sum(np.mean(hp**2, axis=0)))
+
+
+#: A normal force at or below this is "out of contact" (the payload-compensated reading of a free tool is 0 to
+#: rounding; 1 mN is 0.1 µm of penetration at 1e4 N/m).
+CONTACT_FORCE_THRESHOLD_N = 1e-3
+
+
+def contact_lost_time(t: np.ndarray, F_n: np.ndarray, start_s: float) -> float:
+    """Time [s] with F_n <= CONTACT_FORCE_THRESHOLD_N (the tool off the surface) after the first sample above it
+    at or after ``start_s`` (the force command), each sample counting its interval to the next; 0 if contact is
+    never made (then the force metrics say so)."""
+    touched = np.nonzero((t >= start_s) & (F_n > CONTACT_FORCE_THRESHOLD_N))[0]
+    if len(touched) == 0 or len(t) < 2:
+        return 0.0
+    dt = np.diff(t, append=t[-1])
+    k = touched[0]
+    return float(np.sum(dt[k:][F_n[k:] <= CONTACT_FORCE_THRESHOLD_N]))
 
 
 def force_convergence_time(t: np.ndarray, F: np.ndarray, F_d: np.ndarray, start_s: float, F_cmd: float) -> float:

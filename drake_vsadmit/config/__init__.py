@@ -31,6 +31,7 @@ from drake_vsadmit.config.cell import (
 from drake_vsadmit.config.checks import ConfigError
 from drake_vsadmit.config.controller import (
     ASMC_LAWS,
+    FRICTION_COMPENSATIONS,
     PAPER_K0,
     PAPER_LAMBDA,
     PAPER_PHI,
@@ -63,6 +64,7 @@ __all__ = [
     "DEPTH_SOURCES",
     "FEATURE_MAPPINGS",
     "FIXED_STEP_SCHEMES",
+    "FRICTION_COMPENSATIONS",
     "N_FEATURES",
     "PAPER_K0",
     "PAPER_LAMBDA",

@@ -165,13 +165,22 @@ class ForceSensorConfig:
     """Wrist force sensor: scalar normal force F_n >= 0 on the plane (docs/modelling.md, 'Force sign')."""
 
     sample_period_s: float = 1e-3
-    #: Standard deviation of the Gaussian force noise [N] (docs/modelling.md, 'Noise levels': 0.025 N in Case 3).
+    #: Standard deviation of the Gaussian force noise [N] (docs/modelling.md, 'Noise levels': 0.025 N in Case 3),
+    #: on each axis.
     noise_std_N: float = 0.0
+    #: Tare (zeroing) window [start_s, duration_s] in free motion: the sensor averages its reading over the window
+    #: and subtracts the mean from every later sample (docs/modelling.md, 'Friction', "Tare"); [] (the paper) is off.
+    tare_window_s: list[float] = field(default_factory=list)
 
     def validate(self) -> None:
         """Raise :class:`ConfigError` naming the first invalid field."""
         positive("force_sensor.sample_period_s", self.sample_period_s)
         nonnegative("force_sensor.noise_std_N", self.noise_std_N)
+        tare = self.tare_window_s
+        ok = isinstance(tare, list) and (
+            tare == [] or (len(tare) == 2 and all(finite(x) for x in tare) and tare[0] >= 0 and tare[1] > 0)
+        )
+        require(ok, "force_sensor.tare_window_s", tare, "[] (off) or [start_s >= 0, duration_s > 0]")
 
 
 @dataclass

@@ -14,6 +14,9 @@ PAPER_LAMBDA = 5.0
 PAPER_PHI = 10.0
 PAPER_K0 = 0.0
 
+#: control.friction_compensation's values, the paper's law first (docs/modelling.md, 'Friction').
+FRICTION_COMPENSATIONS = ("none", "measured_wrench", "observer")
+
 #: The ASMC adaptation laws (asmc.law): k̇ = a |r| integrated, or the literal static k = a |r|.
 ASMC_LAWS = ("integral", "static")
 
@@ -99,6 +102,13 @@ class ControlConfig:
     #: (docs/modelling.md, 'Faults'), and returns to the feature law when fresh frames come back.
     camera_timeout_s: float = 0.1
     min_features: int = 3
+    #: What cancels the contact force along the plane (friction) in the computed-torque law (our extension;
+    #: docs/modelling.md, 'Friction'): ``none`` (the paper: the normal force only), ``measured_wrench`` (a 6-axis
+    #: wrist sensor's tangential force too) or ``observer`` (the tangential part of the external joint torque that
+    #: a disturbance observer on the controller's model estimates).
+    friction_compensation: str = "none"
+    #: ``observer``'s low-pass bandwidth [rad/s] on the external-torque estimate.
+    friction_observer_bandwidth_rad_per_s: float = 50.0
 
     def validate(self, *, n_points: int) -> None:
         """Raise :class:`ConfigError` naming the first invalid field; the camera sees ``n_points`` features."""
@@ -116,6 +126,13 @@ class ControlConfig:
             self.min_features,
             f"an integer in [1, {n_points}] (3 points, 6 rows of J_s, are needed for a 6-joint arm)",
         )
+        require(
+            self.friction_compensation in FRICTION_COMPENSATIONS,
+            "control.friction_compensation",
+            self.friction_compensation,
+            f"one of {list(FRICTION_COMPENSATIONS)}",
+        )
+        positive("control.friction_observer_bandwidth_rad_per_s", self.friction_observer_bandwidth_rad_per_s)
 
 
 @dataclass

@@ -16,6 +16,8 @@ FAULT_STREAM = 4
 #: The LCM links' message losses (faults.status_drop_probability, faults.command_drop_probability).
 STATUS_LOSS_STREAM = 5
 COMMAND_LOSS_STREAM = 6
+#: The force sensor's tangential axes (a 6-axis sensor's reading along the plane).
+FORCE_TANGENTIAL_STREAM = 7
 
 
 class SeededNoise:

@@ -347,6 +347,17 @@ class ArmModel:
         )
         return np.vstack((J[3:], J[:3]))
 
+    def tip_kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """p_WTip [m, world] and the tip's 3 x n translational Jacobian J_tip (world) at (q, v): what the
+        friction compensation needs (the same J_tip as :meth:`evaluate`'s)."""
+        self.set_state(q, v)
+        W = self._world
+        p = self.contact_frame.CalcPoseInWorld(self.context).translation()
+        J = self.plant.CalcJacobianTranslationalVelocity(
+            self.context, JacobianWrtVariable.kV, self.contact_frame, self._zero3, W, W
+        )
+        return p, J
+
     def evaluate(self, q: np.ndarray, v: np.ndarray, s: np.ndarray, Z: np.ndarray) -> FeatureDynamics:
         """Dynamics and feature kinematics at (q, v) with measured features s (px) and depths Z (m), in new arrays.
 

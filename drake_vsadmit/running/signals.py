@@ -42,7 +42,7 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("t", "s", "()", AT_T_K, "sample time t_k (control period apart)"),
     Signal("q", "rad", "(n,)", AT_T_K, "joint positions of the simulated arm"),
     Signal("v", "rad/s", "(n,)", AT_T_K, "joint velocities of the simulated arm"),
-    Signal("tau_cmd", "Nm", "(n,)", AT_T_K_MINUS_1, "torque commanded by the controller (held)"),
+    Signal("tau_cmd", "Nm", "(n,)", AT_T_K_MINUS_1, "torque to the saturation (+ friction compensation; held)"),
     Signal("tau_applied", "Nm", "(n,)", AT_T_K_MINUS_1, "sat(tau_cmd) + tau_d, the torque the plant receives"),
     Signal("s", "px", "(m,)", AT_T_K_MINUS_1, "measured features [u1, v1, ..., uN, vN] (with pixel noise)"),
     Signal("s_true", "px", "(m,)", AT_T_K_MINUS_1, "noise-free projection of the world features"),

@@ -177,6 +177,7 @@ def _add_force_sensor(
             drift_N_per_s=faults.force_drift_N_per_s,
             dropouts_s=tuple(tuple(w) for w in faults.force_dropouts_s),
         ),
+        tare_window_s=tuple(config.force_sensor.tare_window_s) or None,
     )
     force.set_name("force_sensor")
     builder.AddSystem(force)

@@ -7,7 +7,8 @@ model of the arm and the parameters (a :class:`~drake_vsadmit.config.Config`: it
 ``admittance``, ``auxiliary_dynamics``, controller section, ``control``, ``saturation`` and ``seed``), adds
 
     DesiredTrajectory, VisionAdmittanceReference, [AuxiliaryDynamics], the controller (by name,
-    :mod:`drake_vsadmit.station.registry`), TorqueSaturation
+    :mod:`drake_vsadmit.station.registry`), [FrictionCompensation, with ``control.friction_compensation`` other
+    than the paper's ``none``], TorqueSaturation
 
 connects them to each other and to the measurements, and returns a :class:`VisionAdmittanceControl` whose
 ``tau_applied_output_port()`` the caller connects to the cell's torque input.  The measurements come from the
@@ -31,6 +32,7 @@ from drake_vsadmit.station.registry import build_controller
 from drake_vsadmit.systems import (
     AuxiliaryDynamics,
     DesiredTrajectory,
+    FrictionCompensation,
     GravityOffset,
     TorqueSaturation,
     VisionAdmittanceReference,
@@ -66,6 +68,8 @@ class VisionAdmittanceControl:
     model: ArmModel
     #: With ``robot.driver_adds_gravity``: τ - g(q) of the model, what the boundary carries.
     gravity_offset: GravityOffset | None = None
+    #: With ``control.friction_compensation`` other than ``none``: the block between controller and saturation.
+    friction_compensation: FrictionCompensation | None = None
 
     @property
     def systems(self) -> dict[str, LeafSystem]:
@@ -75,6 +79,7 @@ class VisionAdmittanceControl:
             self.reference,
             self.auxiliary_dynamics,
             self.controller,
+            self.friction_compensation,
             self.torque_saturation,
             self.gravity_offset,
         )
@@ -87,6 +92,8 @@ class VisionAdmittanceControl:
             system = getattr(self, attribute)
             if system is not None and system.HasOutputPort(port_name):
                 ports[key] = system.GetOutputPort(port_name)
+        if self.friction_compensation is not None:  # tau_cmd is what the saturation gets: the compensated torque
+            ports["tau_cmd"] = self.friction_compensation.GetOutputPort("tau")
         return ports
 
     def tau_applied_output_port(self) -> OutputPort:
@@ -160,6 +167,19 @@ def _add_blocks(
     if controller.HasInputPort("xi1"):
         ad = config.auxiliary_dynamics
         adm = _add(builder, "auxiliary_dynamics", AuxiliaryDynamics(h1=ad.h1, h2=ad.h2, num_joints=n, period_s=T))
+    compensation = None
+    c = config.control
+    if c.friction_compensation != "none":
+        compensation = _add(
+            builder,
+            "friction_compensation",
+            FrictionCompensation(
+                model=controller_model, mode=c.friction_compensation, n_W=n_W, period_s=T,
+                bandwidth_rad_per_s=c.friction_observer_bandwidth_rad_per_s,
+                tau_min=np.asarray(sat.tau_min_Nm) if sat.enabled else None,
+                tau_max=np.asarray(sat.tau_max_Nm) if sat.enabled else None,
+            ),
+        )  # fmt: skip
     return VisionAdmittanceControl(
         desired_trajectory=desired,
         reference=reference,
@@ -167,10 +187,17 @@ def _add_blocks(
         controller=controller,
         torque_saturation=saturation,
         model=controller_model,
+        friction_compensation=compensation,
     )
 
 
-def _connect(builder: DiagramBuilder, control: VisionAdmittanceControl, measurements: Measurements, name: str) -> None:
+def _connect(
+    builder: DiagramBuilder,
+    control: VisionAdmittanceControl,
+    measurements: Measurements,
+    name: str,
+    f_t_meas_W: OutputPort | None = None,
+) -> None:
     """The blocks to each other and to the measurements; the controller's inputs by name."""
     connect = builder.Connect
     desired, reference, controller = control.desired_trajectory, control.reference, control.controller
@@ -191,7 +218,15 @@ def _connect(builder: DiagramBuilder, control: VisionAdmittanceControl, measurem
                 f"measurements and {[p.get_name() for p in producers]}; it needs exactly one"
             )
         connect(sources[0], port)
-    connect(controller.GetOutputPort("tau"), saturation.GetInputPort("tau"))
+    compensation = control.friction_compensation
+    if compensation is None:  # the paper's law
+        connect(controller.GetOutputPort("tau"), saturation.GetInputPort("tau"))
+    else:
+        connect(controller.GetOutputPort("tau"), compensation.GetInputPort("tau"))
+        connect(measurements.state, compensation.GetInputPort("state"))
+        if compensation.HasInputPort("f_t_meas_W"):
+            connect(f_t_meas_W, compensation.GetInputPort("f_t_meas_W"))
+        connect(compensation.GetOutputPort("tau"), saturation.GetInputPort("tau"))
     if adm is not None:
         connect(saturation.GetOutputPort("delta_tau"), adm.GetInputPort("delta_tau"))
         connect(controller.GetOutputPort("feature_accel_map"), adm.GetInputPort("feature_accel_map"))
@@ -205,6 +240,7 @@ def AddVisionAdmittanceControl(
     config: Config,
     n_W: np.ndarray = (0.0, 0.0, 1.0),
     q0_rad: np.ndarray | None = None,
+    f_t_meas_W: OutputPort | None = None,
 ) -> VisionAdmittanceControl:
     """Add the paper's control blocks in ``builder``, fed by the cell's ``measurements``.
 
@@ -217,6 +253,8 @@ def AddVisionAdmittanceControl(
         n_W: the surface's outward normal in world.
         q0_rad: the joint positions whose tool orientation and camera mount the task holds
             (docs/modelling.md, 'Orientation'); default ``config.robot.q0_rad``.
+        f_t_meas_W: the wrist sensor's tangential force (ForceSensor ``f_t_meas_W``), needed by
+            ``control.friction_compensation: measured_wrench`` only (our extension; not on the paper's boundary).
 
     The caller connects ``tau_applied_output_port()`` to the cell's torque input.
     """
@@ -228,9 +266,14 @@ def AddVisionAdmittanceControl(
             f"AddVisionAdmittanceControl: the controller model's camera {controller_model.intrinsics} is not the "
             f"configuration's {intrinsics_of(config)} (build the model with drake_vsadmit.model.robot.intrinsics_of)"
         )
+    if config.control.friction_compensation == "measured_wrench" and f_t_meas_W is None:
+        raise ValueError(
+            "AddVisionAdmittanceControl: control.friction_compensation = 'measured_wrench' needs the wrist sensor's "
+            "tangential force (f_t_meas_W); it is not on this boundary"
+        )
     q0 = np.asarray(config.robot.q0_rad if q0_rad is None else q0_rad, dtype=float)
     control = _add_blocks(builder, controller_model=controller_model, config=config, n_W=n_W, q0_rad=q0)
-    _connect(builder, control, measurements, config.controller)
+    _connect(builder, control, measurements, config.controller, f_t_meas_W)
     if config.robot.driver_adds_gravity:
         offset = _add(builder, "gravity_offset", GravityOffset(model=controller_model, sign=-1.0))
         builder.Connect(control.torque_saturation.GetOutputPort("tau_applied"), offset.GetInputPort("tau"))

@@ -92,6 +92,7 @@ def build_diagram(
         controller_model=ArmModel.from_config(config),
         config=config,
         n_W=robot.n_W,
+        f_t_meas_W=cell.sensors.force_sensor.GetOutputPort("f_t_meas_W"),
     )
     builder.Connect(control.tau_applied_output_port(), cell.tau_input)
     sink, rows = None, {}

@@ -5,6 +5,7 @@ from drake_vsadmit.systems.auxiliary_dynamics import AuxiliaryDynamics
 from drake_vsadmit.systems.camera_feature_sensor import CameraFeatureSensor
 from drake_vsadmit.systems.desired_trajectory import DesiredTrajectory
 from drake_vsadmit.systems.force_sensor import ForceSensor
+from drake_vsadmit.systems.friction_compensation import FrictionCompensation
 from drake_vsadmit.systems.gravity_offset import GravityOffset
 from drake_vsadmit.systems.ltasmc import LTASMC
 from drake_vsadmit.systems.pvfc import PVFC
@@ -19,6 +20,7 @@ __all__ = [
     "CameraFeatureSensor",
     "DesiredTrajectory",
     "ForceSensor",
+    "FrictionCompensation",
     "GravityOffset",
     "LTASMC",
     "TorqueDriver",

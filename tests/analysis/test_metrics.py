@@ -9,6 +9,7 @@ import pytest
 
 from drake_vsadmit.analysis.metrics import (
     compute_metrics,
+    contact_lost_time,
     feature_rms_error_px,
     force_convergence_time,
     joint_limit_margin_rad,
@@ -93,3 +94,11 @@ def test_compute_metrics_on_a_synthetic_run():
     assert m["max_force_error_N"] == pytest.approx(0.01) and m["rms_force_error_N"] == pytest.approx(0.01)
     assert m["saturated_fraction"] == pytest.approx(100 / n)
     assert m["max_abs_torque_Nm"] == 9.0
+
+
+def test_contact_lost_time_counts_off_surface_time_after_first_contact():
+    t = np.arange(0, 10.0, 0.5)
+    F = np.where(t < 3.5, 0.0, 10.0)  # contact from 3.5 s ...
+    F[(t >= 6.0) & (t < 7.5)] = 0.0  # ... lost for 1.5 s
+    assert contact_lost_time(t, F, 3.0) == pytest.approx(1.5)
+    assert contact_lost_time(t, np.zeros_like(t), 3.0) == 0.0  # never touched: nothing lost

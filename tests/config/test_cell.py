@@ -61,3 +61,11 @@ def test_fault_counts_come_from_the_caller():
         ConfigError, match=r"faults\.camera_drop_probability = 1\.0; allowed: a probability in \[0, 1\)"
     ):
         FaultsConfig(camera_drop_probability=1.0).validate(n_points=4, n_joints=6)
+
+
+@pytest.mark.parametrize("window", [[1.0], [1.0, -0.5], [-1.0, 0.5], [1.0, float("nan")]])
+def test_tare_window_is_empty_or_start_and_duration(window):
+    assert ForceSensorConfig().tare_window_s == []  # off, the paper's sensor
+    ForceSensorConfig(tare_window_s=[2.5, 0.4]).validate()
+    with pytest.raises(ConfigError, match=r"force_sensor\.tare_window_s = .*; allowed: \[\] \(off\) or \[start_s"):
+        ForceSensorConfig(tare_window_s=window).validate()

@@ -59,3 +59,13 @@ def test_inertia_uncertainty_keeps_the_model_positive():
     ControlConfig(inertia_uncertainty=-0.999).validate(n_points=4)
     with pytest.raises(ConfigError, match=r"control\.inertia_uncertainty = -1\.0; allowed: a finite number > -1"):
         ControlConfig(inertia_uncertainty=-1.0).validate(n_points=4)
+
+
+def test_friction_compensation_names_the_allowed_remedies():
+    from drake_vsadmit.config import ControlConfig  # noqa: PLC0415
+
+    assert ControlConfig().friction_compensation == "none"  # the paper's law by default
+    with pytest.raises(ConfigError, match=r"control\.friction_compensation = 'magic'; allowed: one of \['none', "):
+        ControlConfig(friction_compensation="magic").validate(n_points=4)
+    with pytest.raises(ConfigError, match=r"control\.friction_observer_bandwidth_rad_per_s = 0"):
+        ControlConfig(friction_observer_bandwidth_rad_per_s=0).validate(n_points=4)

@@ -124,3 +124,12 @@ def test_the_rendered_camera_takes_latency_and_faults_but_no_occlusion_from_t0()
     with pytest.raises(ConfigError, match=refused):
         load_config(data="camera:\n  mode: rendered\nfaults:\n  occlusions: [[2, 0, 0.1]]\n")
     load_config(data="faults:\n  occlusions: [[2, 0, 0.1]]\n")  # the analytic camera: its first frame sees all
+
+
+def test_friction_compensation_and_tare_from_yaml_and_set():
+    text = "control:\n  friction_compensation: observer\nforce_sensor:\n  tare_window_s: [2.5, 0.4]\n"
+    config = load_config(data=text)
+    assert config.control.friction_compensation == "observer"
+    assert config.force_sensor.tare_window_s == [2.5, 0.4]
+    changed = replace(Config(), **{"control.friction_compensation": "measured_wrench"})
+    assert changed.control.friction_compensation == "measured_wrench"

@@ -238,3 +238,71 @@ def test_noise_in_simulation_repeats_bit_identically():
     assert not np.allclose(a, c)
     e = a - 10.0
     assert abs(e.mean()) < 5 * 0.025 / np.sqrt(len(e))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Tare: zeroing in free motion
+
+
+def tared_sensor(F_true, sigma, bias, drift, window, f_t_true=(0.0, 0.0), period=1e-3):
+    """A fixed-input sensor (zero mass, n = +z) with a bias, a drift and a tare window."""
+    from drake_vsadmit.model.faults import ForceFaults  # noqa: PLC0415
+
+    sensor = ForceSensor(
+        joint_index=0, tool_body_index=0, tool_mass_kg=0.0, p_TTcm_T=np.zeros(3), n_W=np.array([0.0, 0.0, 1.0]),
+        period_s=period, noise_std_N=sigma, seed=5, faults=ForceFaults(bias_N=bias, drift_N_per_s=drift),
+        tare_window_s=window,
+    )  # fmt: skip
+    context = sensor.CreateDefaultContext()
+    f = np.array([-f_t_true[0], -f_t_true[1], -F_true])  # the reaction is minus the contact force
+    sensor.get_input_port(0).FixValue(context, AbstractValue.Make([SpatialForce(np.zeros(3), f)]))
+    sensor.get_input_port(1).FixValue(context, AbstractValue.Make([RigidTransform()]))
+    sensor.get_input_port(2).FixValue(context, AbstractValue.Make([SpatialVelocity.Zero()]))
+    sensor.get_input_port(3).FixValue(context, AbstractValue.Make([SpatialAcceleration.Zero()]))
+    return sensor, context
+
+
+def run_ticks(sensor, context, ticks, period=1e-3):
+    """Advance the sensor's discrete state tick by tick (the tare's sums carry over); F_meas and f_t_meas_W."""
+    F, f_t = [], []
+    for k in ticks:
+        context.SetTime(k * period)
+        context.SetDiscreteState(sensor.EvalUniquePeriodicDiscreteUpdate(context))
+        F.append(sensor.GetOutputPort("F_meas").Eval(context)[0])
+        f_t.append(sensor.GetOutputPort("f_t_meas_W").Eval(context).copy())
+    return np.array(F), np.array(f_t)
+
+
+def test_tare_removes_a_bias_on_every_axis():
+    # zero force in the window (free motion), then contact: the reading is the truth after the tare
+    sensor, context = tared_sensor(0.0, 0.0, 0.5, 0.0, (0.01, 0.05))
+    F, f_t = run_ticks(sensor, context, range(0, 80))
+    np.testing.assert_allclose(F[:60], 0.5)  # before the window ends the bias is read
+    np.testing.assert_allclose(f_t[:60, :2], 0.5)  # on the tangential axes too
+    assert np.max(np.abs(F[60:])) < 1e-12
+    assert np.max(np.abs(f_t[60:])) < 1e-12
+
+
+def test_tare_with_noise_leaves_the_windows_mean_noise():
+    sigma, samples = 0.025, 400
+    sensor, context = tared_sensor(0.0, sigma, 0.5, 0.0, (0.0, samples * 1e-3))
+    F, _ = run_ticks(sensor, context, range(0, samples + 2000))
+    residual = F[samples:].mean()  # the after-tare mean: minus the window's mean noise
+    assert abs(residual) < 4 * sigma / np.sqrt(samples) + 4 * sigma / np.sqrt(2000)
+    assert abs(residual) < 0.01  # the issue's goal for a 0.5 N bias
+
+
+def test_tare_leaves_a_drift_times_the_time_since_the_window_middle():
+    drift = 0.01  # N/s
+    sensor, context = tared_sensor(0.0, 0.0, 0.5, drift, (0.1, 0.1))
+    ticks = np.arange(0, 600)
+    F, _ = run_ticks(sensor, context, ticks)
+    t_mid = np.mean(np.arange(100, 200) * 1e-3)  # the mean time of the window's samples
+    after = ticks >= 200
+    np.testing.assert_allclose(F[after], drift * (ticks[after] * 1e-3 - t_mid), atol=1e-12)
+
+
+def test_no_tare_window_is_the_sensor_of_before():
+    sensor, context = tared_sensor(3.0, 0.0, 0.5, 0.0, None)
+    F, _ = run_ticks(sensor, context, range(0, 10))
+    np.testing.assert_allclose(F, 3.5)

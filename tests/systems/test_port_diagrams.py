@@ -30,6 +30,9 @@ def _systems():
         built = build_diagram(replace(Config(), controller=controller), log=False)
         for system in built.systems.values():
             seen.setdefault(type(system), system)
+    config = replace(Config(), **{"control.friction_compensation": "measured_wrench"})
+    for system in build_diagram(config, log=False).systems.values():
+        seen.setdefault(type(system), system)
     return seen
 
 
@@ -50,5 +53,5 @@ def test_docstring_port_diagram_matches_declared_ports(cls):
 def test_every_block_of_the_diagram_is_checked():
     names = {cls.__name__ for cls in SYSTEMS}
     expected = {"DesiredTrajectory", "CameraFeatureSensor", "ForceSensor", "VisionAdmittanceReference"}
-    expected |= {"AuxiliaryDynamics", "LTASMC", "ASMC", "PVFC", "TorqueSaturation"}
+    expected |= {"AuxiliaryDynamics", "LTASMC", "ASMC", "PVFC", "TorqueSaturation", "FrictionCompensation"}
     assert names == expected
