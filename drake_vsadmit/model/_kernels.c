@@ -1,26 +1,32 @@
-/* The per-tick mathematics of the blocks in C: drake_vsadmit.model._kernels, re-exported by drake_vsadmit.model.kernels.
+/* The per-tick mathematics of the blocks in C: drake_vsadmit.model._kernels, one of the two implementations that
+ * drake_vsadmit.model.kernels chooses between (the other, and the documentation of every kernel, is
+ * drake_vsadmit/model/reference_kernels.py, which has the same signatures).
  *
- * Each function mirrors a numpy function that stays the tested reference (tests/test_kernels.py compares them
- * for exact equality).  It performs the reference's floating-point operations in the same order; every matrix
- * product is the BLAS call numba's np.dot makes for operands of that memory layout (dgemm, dgemv or ddot of
- * scipy.linalg.cython_blas, as numba calls them; numpy's `@` gives the same bits), so a simulation is the same
- * to the last bit as with the numpy functions.  Built with -ffp-contract=off: no fused multiply-adds that the
- * reference does not make.
+ * Each function performs the numpy reference's floating-point operations in the same order; every matrix
+ * product is the BLAS call (dgemm, dgemv or ddot of scipy.linalg.cython_blas) that numpy's `@` makes for
+ * operands of that memory layout, so a simulation is the same to the last bit on either implementation.  Built
+ * with -ffp-contract=off: no fused multiply-adds that the reference does not make.
  *
- * Arguments are checked as the kernels' signatures say (float64, contiguous, the layout named, outputs
- * writable); a mismatch raises TypeError naming the argument.  Outputs are written into arrays the caller
- * allocated once: no allocation per call.
+ * Arguments are checked against a signature string per kernel (parse() below: float64, contiguous, the layout
+ * named, outputs writable, sizes); a mismatch raises TypeError or ValueError naming the argument.  Outputs are
+ * written into arrays the caller allocated once.  The packed parameter layouts and the adaptive-law codes are
+ * read when the module is loaded from drake_vsadmit.model.laws, where they are declared.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #define NPY_NO_DEPRECATED_API NPY_1_22_API_VERSION
 #include <numpy/arrayobject.h>
 
+#include <ctype.h>
 #include <math.h>
 #include <string.h>
 
+/* Stack buffers: at most this many feature points and joints. */
+#define MAX_POINTS 64
+#define MAX_JOINTS 32
+
 /* ------------------------------------------------------------------------------------------------------------
- * BLAS of scipy.linalg.cython_blas (Fortran conventions, 32-bit integers), as numba's helper library calls it */
+ * BLAS of scipy.linalg.cython_blas (Fortran conventions, 32-bit integers), called as numpy's `@` calls it */
 
 typedef void (*dgemm_t)(char *, char *, int *, int *, int *, double *, double *, int *, double *, int *, double *,
                         double *, int *);
@@ -164,109 +170,261 @@ static double np_sign(double x)
 }
 
 /* ------------------------------------------------------------------------------------------------------------
- * Argument checks */
+ * The layouts of drake_vsadmit.model.laws, read at import */
 
-enum { IN = 0, OUT = 1 };
+enum { P_HOLD, P_APPROACH, P_CUBIC, P_TARGET, P_RADIUS, P_RATE, P_CENTER, P_FIELDS };
+static const char *PATH_NAMES[] = {"hold_end_s", "approach_end_s", "approach_cubic_m_per_s3", "approach_target_W_m",
+                                   "circle_radius_m", "circle_rate_rad_per_s", "circle_center_W_m"};
+enum { S_LAM, S_PHI, S_H1, S_H2, S_A, S_FIELDS };
+static const char *SLIDING_NAMES[] = {"lam", "phi", "h1", "h2", "a"};
+enum { G_DECAY, G_LEAK, G_A, G_FIELDS };
+static const char *GAIN_NAMES[] = {"decay", "leak_gain", "a"};
+enum { T_A1, T_C12, T_G1, T_A2, T_G2, T_MINUS_H1, T_FIELDS };
+static const char *ADM_NAMES[] = {"a1", "c12", "g1", "a2", "g2", "minus_h1"};
+enum { X_E, X_ED, X_INT, X_EDD, X_FIELDS };
+static const char *ADMITTANCE_NAMES[] = {"e", "e_dot", "integral", "e_ddot"};
 
-static int check_array(PyObject *o, int k, int ndim, int writable, PyArrayObject **a)
+static int PATH[P_FIELDS], SLIDING[S_FIELDS], GAIN[G_FIELDS], ADM[T_FIELDS], ADMITTANCE[X_FIELDS];
+/* The layouts' sizes, pre-bound to these letters in the signatures below. */
+static const char SIZE_LETTERS[] = "PSGTX";
+static long layout_size[5];
+static long LAW_LEAKAGE, LAW_INTEGRAL, LAW_STATIC;
+
+static int read_long(PyObject *o, const char *name, long *x)
 {
-    if (!PyArray_Check(o)) {
-        PyErr_Format(PyExc_TypeError, "argument %d: a float64 numpy array is needed, got %s", k, Py_TYPE(o)->tp_name);
-        return -1;
+    PyObject *v = PyObject_GetAttrString(o, name);
+    if (v == NULL) return -1;
+    *x = PyLong_AsLong(v);
+    Py_DECREF(v);
+    return (*x == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* offsets[i] = laws.<layout>.offsets[names[i]] (each field must be declared), *size = laws.<layout>.size */
+static int read_layout(PyObject *laws, const char *layout, const char **names, int n, int *offsets, long *size)
+{
+    PyObject *lay = PyObject_GetAttrString(laws, layout);
+    if (lay == NULL) return -1;
+    PyObject *table = PyObject_GetAttrString(lay, "offsets");
+    int ok = table != NULL && read_long(lay, "size", size) == 0;
+    for (int i = 0; ok && i < n; i++) {
+        PyObject *v = PyMapping_GetItemString(table, names[i]);
+        ok = v != NULL;
+        if (ok) offsets[i] = (int)PyLong_AsLong(v);
+        Py_XDECREF(v);
     }
-    *a = (PyArrayObject *)o;
-    if (PyArray_NDIM(*a) != ndim || PyArray_TYPE(*a) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(*a)) {
+    Py_XDECREF(table);
+    Py_DECREF(lay);
+    return ok && !PyErr_Occurred() ? 0 : -1;
+}
+
+static int import_layouts(void)
+{
+    PyObject *laws = PyImport_ImportModule("drake_vsadmit.model.laws");
+    if (laws == NULL) return -1;
+    int err = read_layout(laws, "PATH_LAYOUT", PATH_NAMES, P_FIELDS, PATH, &layout_size[0]) ||
+              read_layout(laws, "SLIDING_LAYOUT", SLIDING_NAMES, S_FIELDS, SLIDING, &layout_size[1]) ||
+              read_layout(laws, "GAIN_LAYOUT", GAIN_NAMES, G_FIELDS, GAIN, &layout_size[2]) ||
+              read_layout(laws, "ADM_LAYOUT", ADM_NAMES, T_FIELDS, ADM, &layout_size[3]) ||
+              read_layout(laws, "ADMITTANCE_LAYOUT", ADMITTANCE_NAMES, X_FIELDS, ADMITTANCE, &layout_size[4]) ||
+              read_long(laws, "LAW_LEAKAGE", &LAW_LEAKAGE) || read_long(laws, "LAW_INTEGRAL", &LAW_INTEGRAL) ||
+              read_long(laws, "LAW_STATIC", &LAW_STATIC);
+    Py_DECREF(laws);
+    return err ? -1 : 0;
+}
+
+/* ------------------------------------------------------------------------------------------------------------
+ * Arguments, checked against a signature: one word per argument,
+ *   d  a float            i  an int
+ *   vD a vector (in)      oD a vector (out, writable)
+ *   CD,D FD,D AD,D  a matrix in, row-major (C), column-major (F) or either (A)
+ *   WD,D XD,D       a matrix out, row-major or column-major
+ * with each size D a number, a letter (bound to the first size it stands alone for; the letters of SIZE_LETTERS
+ * are the layouts' sizes), a multiple or product of letters with an optional constant (2N, mn, 6N+3), or ? (any).
+ * N (points) is at most MAX_POINTS, m (features) 2 MAX_POINTS and n (joints) MAX_JOINTS. */
+
+typedef struct {
+    double *d; /* an array's data */
+    int rows, cols;
+    char lay; /* 'C' or 'F' (numpy calls an array contiguous both ways 'C') */
+    double x; /* d */
+    long i;   /* i */
+} Arg;
+
+#define MAX_ARGS 20
+
+typedef struct {
+    long coef, add;
+    char letters[4];
+} Term;
+
+static const char *term(const char *p, Term *t)
+{
+    int k = 0;
+    t->coef = 1;
+    t->add = 0;
+    if (*p == '?') {
+        t->coef = -1;
+        return p + 1;
+    }
+    if (isdigit((unsigned char)*p)) t->coef = strtol(p, (char **)&p, 10);
+    while (isalpha((unsigned char)*p) && k < 3) t->letters[k++] = *p++;
+    t->letters[k] = 0;
+    if (k == 0) { /* a constant */
+        t->add = t->coef;
+        t->coef = 0;
+    } else if (*p == '+') {
+        t->add = strtol(p + 1, (char **)&p, 10);
+    }
+    return p;
+}
+
+/* The value of t (-1: any; -2: a letter not bound). */
+static long value(const Term *t, const long *bound)
+{
+    if (t->coef < 0) return -1;
+    long v = t->coef;
+    for (const char *c = t->letters; *c; c++) {
+        if (bound[(unsigned char)*c] < 0) return -2;
+        v *= bound[(unsigned char)*c];
+    }
+    return v + t->add;
+}
+
+static int fail_type(int k, const char *what, PyObject *o)
+{
+    PyErr_Format(PyExc_TypeError, "argument %d: %s is needed, got %s", k, what, Py_TYPE(o)->tp_name);
+    return -1;
+}
+
+static int array(PyObject *o, int k, char kind, Arg *a)
+{
+    int ndim = (kind == 'v' || kind == 'o') ? 1 : 2, out = strchr("oWX", kind) != NULL;
+    if (!PyArray_Check(o)) return fail_type(k, "a float64 numpy array", o);
+    PyArrayObject *arr = (PyArrayObject *)o;
+    if (PyArray_NDIM(arr) != ndim || PyArray_TYPE(arr) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(arr)) {
         PyErr_Format(PyExc_TypeError, "argument %d: a %d-d float64 array is needed, got %d-d of type %d", k, ndim,
-                     PyArray_NDIM(*a), PyArray_TYPE(*a));
+                     PyArray_NDIM(arr), PyArray_TYPE(arr));
         return -1;
     }
-    if (writable && !PyArray_ISWRITEABLE(*a)) {
+    if (out && !PyArray_ISWRITEABLE(arr)) {
         PyErr_Format(PyExc_TypeError, "argument %d: an output array must be writable", k);
         return -1;
     }
-    return 0;
-}
-
-/* A contiguous vector; *n its length. */
-static int vec(PyObject *const *args, int k, int writable, double **d, int *n)
-{
-    PyArrayObject *a;
-    if (check_array(args[k], k, 1, writable, &a)) return -1;
-    if (!PyArray_IS_C_CONTIGUOUS(a)) {
+    a->d = (double *)PyArray_DATA(arr);
+    a->rows = (int)PyArray_DIM(arr, 0);
+    a->cols = ndim == 2 ? (int)PyArray_DIM(arr, 1) : 1;
+    a->lay = PyArray_IS_C_CONTIGUOUS(arr) ? 'C' : (PyArray_IS_F_CONTIGUOUS(arr) ? 'F' : 'A');
+    if (ndim == 1 && a->lay == 'A') {
         PyErr_Format(PyExc_TypeError, "argument %d: a contiguous vector is needed", k);
         return -1;
     }
-    *d = (double *)PyArray_DATA(a);
-    *n = (int)PyArray_DIM(a, 0);
-    return 0;
-}
-
-/* A matrix of layout `allowed` ("C", "F" or "CF"); numba types an array contiguous both ways as 'C'. */
-static int matrix(PyObject *const *args, int k, int writable, const char *allowed, Mat *m)
-{
-    PyArrayObject *a;
-    if (check_array(args[k], k, 2, writable, &a)) return -1;
-    char lay = PyArray_IS_C_CONTIGUOUS(a) ? 'C' : (PyArray_IS_F_CONTIGUOUS(a) ? 'F' : 'A');
-    if (lay == 'A' || strchr(allowed, lay) == NULL) {
+    const char *allowed = (kind == 'C' || kind == 'W') ? "C" : ((kind == 'F' || kind == 'X') ? "F" : "CF");
+    if (ndim == 2 && (a->lay == 'A' || strchr(allowed, a->lay) == NULL)) {
         PyErr_Format(PyExc_TypeError, "argument %d: a %s-contiguous matrix is needed", k,
-                     strcmp(allowed, "F") == 0 ? "column-major (F)" : (strcmp(allowed, "C") == 0 ? "row-major (C)" : "C- or F"));
+                     allowed[1] ? "C- or F" : (allowed[0] == 'F' ? "column-major (F)" : "row-major (C)"));
         return -1;
     }
-    *m = mat((double *)PyArray_DATA(a), (int)PyArray_DIM(a, 0), (int)PyArray_DIM(a, 1), lay);
     return 0;
 }
 
-static int scalar(PyObject *const *args, int k, double *x)
+/* A signature, split once into its words' kinds and sizes. */
+typedef struct {
+    int n;
+    char kinds[MAX_ARGS];
+    Term dims[MAX_ARGS][2];
+} Sig;
+
+static void compile_signature(const char *p, Sig *sig)
 {
-    *x = PyFloat_AsDouble(args[k]);
-    if (*x == -1.0 && PyErr_Occurred()) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_TypeError, "argument %d: a float is needed, got %s", k, Py_TYPE(args[k])->tp_name);
-        return -1;
+    int n = 0;
+    while (*p && n < MAX_ARGS) {
+        sig->kinds[n] = *p++;
+        int nd = 0;
+        while (*p && *p != ' ' && nd < 2) {
+            p = term(p, &sig->dims[n][nd++]);
+            if (*p == ',') p++;
+        }
+        while (*p == ' ') p++;
+        n++;
     }
-    return 0;
+    sig->n = n;
 }
 
-static int integer(PyObject *const *args, int k, long *x)
+/* args -> a[] by the signature; the kernel's name (and its signature's text) for errors. */
+static int parse(PyObject *const *args, Py_ssize_t nargs, const char *name, const char *text, const Sig *sig, Arg *a)
 {
-    *x = PyLong_AsLong(args[k]);
-    if (*x == -1 && PyErr_Occurred()) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_TypeError, "argument %d: an int is needed, got %s", k, Py_TYPE(args[k])->tp_name);
+    const char *kinds = sig->kinds;
+    const Term(*dims)[2] = sig->dims;
+    long bound[128];
+    int n = sig->n;
+    for (int c = 0; c < 128; c++) bound[c] = -1;
+    for (int c = 0; SIZE_LETTERS[c]; c++) bound[(unsigned char)SIZE_LETTERS[c]] = layout_size[c];
+    if (nargs != n) {
+        PyErr_Format(PyExc_TypeError, "%s takes %d arguments, got %zd", name, n, nargs);
+        return -1;
+    }
+    for (int k = 0; k < n; k++) {
+        PyObject *o = args[k];
+        if (kinds[k] == 'd') {
+            a[k].x = PyFloat_AsDouble(o);
+            if (a[k].x == -1.0 && PyErr_Occurred()) {
+                PyErr_Clear();
+                return fail_type(k, "a float", o);
+            }
+        } else if (kinds[k] == 'i') {
+            a[k].i = PyLong_AsLong(o);
+            if (a[k].i == -1 && PyErr_Occurred()) {
+                PyErr_Clear();
+                return fail_type(k, "an int", o);
+            }
+        } else if (array(o, k, kinds[k], &a[k])) {
+            return -1;
+        }
+    }
+    /* sizes: bind each letter to the first size it stands alone for, then check them all */
+    for (int pass = 0; pass < 2; pass++)
+        for (int k = 0; k < n; k++) {
+            if (kinds[k] == 'd' || kinds[k] == 'i') continue;
+            int matrix = kinds[k] != 'v' && kinds[k] != 'o', got[2] = {a[k].rows, a[k].cols};
+            for (int j = 0; j < 1 + matrix; j++) {
+                const Term *t = &dims[k][j];
+                if (pass == 0) {
+                    if (t->coef == 1 && t->add == 0 && t->letters[1] == 0 && bound[(unsigned char)t->letters[0]] < 0)
+                        bound[(unsigned char)t->letters[0]] = got[j];
+                    continue;
+                }
+                long want = value(t, bound);
+                if (want == -1 || want == got[j]) continue;
+                if (matrix)
+                    PyErr_Format(PyExc_ValueError, "argument %d: %s %ld, got %d (%s: %s)", k,
+                                 j ? "columns expected" : "rows expected", want, got[j], name, text);
+                else
+                    PyErr_Format(PyExc_ValueError, "argument %d: %ld entries expected, got %d", k, want, got[j]);
+                return -1;
+            }
+        }
+    if (bound['N'] > MAX_POINTS || bound['m'] > 2 * MAX_POINTS || bound['n'] > MAX_JOINTS) {
+        PyErr_Format(PyExc_ValueError, "%s: at most %d points (%d features) and %d joints", name, MAX_POINTS,
+                     2 * MAX_POINTS, MAX_JOINTS);
         return -1;
     }
     return 0;
 }
 
-static int nargs_is(Py_ssize_t nargs, Py_ssize_t want, const char *name)
+static Mat as_mat(Arg a)
 {
-    if (nargs != want) {
-        PyErr_Format(PyExc_TypeError, "%s takes %zd arguments, got %zd", name, want, nargs);
-        return -1;
-    }
-    return 0;
+    return mat(a.d, a.rows, a.cols, a.lay);
 }
 
-static int size_is(int got, int want, int k)
-{
-    if (got != want) {
-        PyErr_Format(PyExc_ValueError, "argument %d: %d entries expected, got %d", k, want, got);
-        return -1;
+#define KERNEL(name, text)                                                                                 \
+    static PyObject *k_##name(PyObject *self, PyObject *const *args, Py_ssize_t nargs)                   \
+    {                                                                                                     \
+        static Sig sig; /* compiled on the first call */                                                  \
+        Arg a[MAX_ARGS];                                                                                  \
+        if (sig.n == 0) compile_signature(text, &sig);                                                    \
+        if (parse(args, nargs, #name, text, &sig, a)) return NULL;                                        \
+        return name##_k(a);                                                                               \
     }
-    return 0;
-}
-
-#define TRY(x)                  \
-    do {                        \
-        if ((x) != 0) return NULL; \
-    } while (0)
-
-/* Points and their rates: at most this many feature points per camera (stack buffers). */
-#define MAX_POINTS 64
-#define MAX_JOINTS 32
-
-/* ------------------------------------------------------------------------------------------------------------
- * Pinhole camera (drake_vsadmit.geometry.camera) */
 
 static int all_finite_(const double *x, int n)
 {
@@ -356,101 +514,42 @@ static void translating_camera_features_(Mat R_WC, const double *p_WC, const dou
     for (int i = 0; i < N; i++) Z[i] = p[3 * i + 2];
 }
 
-static int check_points(int N, int k)
+/* ------------------------------------------------------------------------------------------------------------
+ * The kernels: name_(a) on the parsed arguments, then KERNEL(name, signature) */
+
+static PyObject *all_finite_k(Arg *a)
 {
-    if (N > MAX_POINTS) {
-        PyErr_Format(PyExc_ValueError, "argument %d: at most %d feature points, got %d", k, MAX_POINTS, N);
-        return -1;
-    }
-    return 0;
+    return PyBool_FromLong(all_finite_(a[0].d, a[0].rows));
 }
 
-static PyObject *k_all_finite(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *project_with_derivatives_k(Arg *a)
 {
-    double *x;
-    int n;
-    TRY(nargs_is(nargs, 1, "all_finite"));
-    TRY(vec(args, 0, IN, &x, &n));
-    return PyBool_FromLong(all_finite_(x, n));
-}
-
-static PyObject *k_project_with_derivatives(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    Mat p, pd, pdd;
-    double f, cx, cy, *s, *sd, *sdd;
-    int ns, nsd, nsdd;
-    TRY(nargs_is(nargs, 9, "project_with_derivatives"));
-    TRY(matrix(args, 0, IN, "C", &p));
-    TRY(matrix(args, 1, IN, "C", &pd));
-    TRY(matrix(args, 2, IN, "C", &pdd));
-    TRY(scalar(args, 3, &f));
-    TRY(scalar(args, 4, &cx));
-    TRY(scalar(args, 5, &cy));
-    TRY(vec(args, 6, OUT, &s, &ns));
-    TRY(vec(args, 7, OUT, &sd, &nsd));
-    TRY(vec(args, 8, OUT, &sdd, &nsdd));
-    int N = p.rows;
-    if (p.cols != 3 || pd.cols != 3 || pdd.cols != 3 || (pd.rows != 1 && pd.rows != N) ||
-        (pdd.rows != 1 && pdd.rows != N)) {
-        PyErr_SetString(PyExc_ValueError, "project_with_derivatives: p is N x 3, pd and pdd N x 3 or 1 x 3");
+    int N = a[0].rows;
+    if ((a[1].rows != 1 && a[1].rows != N) || (a[2].rows != 1 && a[2].rows != N)) {
+        PyErr_SetString(PyExc_ValueError, "project_with_derivatives: pd and pdd N x 3 or 1 x 3");
         return NULL;
     }
-    TRY(size_is(ns, 2 * N, 6));
-    TRY(size_is(nsd, 2 * N, 7));
-    TRY(size_is(nsdd, 2 * N, 8));
-    project_with_derivatives_(p.d, N, pd.d, pd.rows, pdd.d, pdd.rows, f, cx, cy, s, sd, sdd);
+    project_with_derivatives_(a[0].d, N, a[1].d, a[1].rows, a[2].d, a[2].rows, a[3].x, a[4].x, a[5].x, a[6].d, a[7].d,
+                              a[8].d);
     Py_RETURN_NONE;
 }
 
-static PyObject *k_interaction_matrix(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *interaction_matrix_k(Arg *a)
 {
-    double *s, *Z, f, cx, cy;
-    int ns, N;
-    Mat L;
-    TRY(nargs_is(nargs, 6, "interaction_matrix"));
-    TRY(vec(args, 0, IN, &s, &ns));
-    TRY(vec(args, 1, IN, &Z, &N));
-    TRY(scalar(args, 2, &f));
-    TRY(scalar(args, 3, &cx));
-    TRY(scalar(args, 4, &cy));
-    TRY(matrix(args, 5, OUT, "C", &L));
-    TRY(size_is(ns, 2 * N, 0));
-    if (L.rows != 2 * N || L.cols != 6) {
-        PyErr_SetString(PyExc_ValueError, "interaction_matrix: L must be 2N x 6");
-        return NULL;
-    }
-    interaction_matrix_(s, Z, N, f, cx, cy, L.d);
+    interaction_matrix_(a[0].d, a[1].d, a[1].rows, a[2].x, a[3].x, a[4].x, a[5].d);
     Py_RETURN_NONE;
 }
 
-static PyObject *k_camera_measure(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *camera_measure_k(Arg *a)
 {
-    Mat X, pts;
-    double f, cx, cy, width, height, *s, *Z;
-    int ns, nZ;
-    TRY(nargs_is(nargs, 9, "camera_measure"));
-    TRY(matrix(args, 0, IN, "F", &X));
-    TRY(matrix(args, 1, IN, "C", &pts));
-    TRY(scalar(args, 2, &f));
-    TRY(scalar(args, 3, &cx));
-    TRY(scalar(args, 4, &cy));
-    TRY(scalar(args, 5, &width));
-    TRY(scalar(args, 6, &height));
-    TRY(vec(args, 7, OUT, &s, &ns));
-    TRY(vec(args, 8, OUT, &Z, &nZ));
-    int N = pts.rows;
-    if (X.rows != 3 || X.cols != 4 || pts.cols != 3) {
-        PyErr_SetString(PyExc_ValueError, "camera_measure: X_WC is 3 x 4, p_WA N x 3");
-        return NULL;
-    }
-    TRY(check_points(N, 1));
-    TRY(size_is(ns, 2 * N, 7));
-    TRY(size_is(nZ, N, 8));
+    Mat X = as_mat(a[0]);
+    double f = a[2].x, cx = a[3].x, cy = a[4].x, *s = a[7].d, *Z = a[8].d;
+    int N = a[1].rows;
     double R[9], p_WC[3], p[3 * MAX_POINTS];
     for (int c = 0; c < 3; c++)
         for (int r = 0; r < 3; r++) R[3 * c + r] = AT(X, r, c); /* column-major, as RotationMatrix.matrix() is */
     for (int r = 0; r < 3; r++) p_WC[r] = AT(X, r, 3);
-    points_in_camera(mat(R, 3, 3, 'F'), p_WC, pts.d, N, p);
+    points_in_camera(mat(R, 3, 3, 'F'), p_WC, a[1].d, N, p);
     for (int i = 0; i < N; i++) {
         Z[i] = p[3 * i + 2];
         if (p[3 * i + 2] > 0) {
@@ -461,202 +560,88 @@ static PyObject *k_camera_measure(PyObject *self, PyObject *const *args, Py_ssiz
             s[2 * i + 1] = NAN;
         }
     }
-    return PyBool_FromLong(visible(s, Z, N, width, height));
+    return PyBool_FromLong(visible(s, Z, N, a[5].x, a[6].x));
 }
 
-static PyObject *k_translating_camera_features(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *translating_camera_features_k(Arg *a)
 {
-    Mat R, pts;
-    double *p_WC, *v_WC, *a_WC, f, cx, cy, *s, *sd, *sdd, *Z;
-    int n1, n2, n3, ns, nsd, nsdd, nZ;
-    TRY(nargs_is(nargs, 12, "translating_camera_features"));
-    TRY(matrix(args, 0, IN, "C", &R));
-    TRY(vec(args, 1, IN, &p_WC, &n1));
-    TRY(vec(args, 2, IN, &v_WC, &n2));
-    TRY(vec(args, 3, IN, &a_WC, &n3));
-    TRY(matrix(args, 4, IN, "C", &pts));
-    TRY(scalar(args, 5, &f));
-    TRY(scalar(args, 6, &cx));
-    TRY(scalar(args, 7, &cy));
-    TRY(vec(args, 8, OUT, &s, &ns));
-    TRY(vec(args, 9, OUT, &sd, &nsd));
-    TRY(vec(args, 10, OUT, &sdd, &nsdd));
-    TRY(vec(args, 11, OUT, &Z, &nZ));
-    int N = pts.rows;
-    if (R.rows != 3 || R.cols != 3 || pts.cols != 3) {
-        PyErr_SetString(PyExc_ValueError, "translating_camera_features: R_WC is 3 x 3, p_WA N x 3");
-        return NULL;
-    }
-    TRY(check_points(N, 4));
-    TRY(size_is(n1, 3, 1));
-    TRY(size_is(n2, 3, 2));
-    TRY(size_is(n3, 3, 3));
-    TRY(size_is(ns, 2 * N, 8));
-    TRY(size_is(nsd, 2 * N, 9));
-    TRY(size_is(nsdd, 2 * N, 10));
-    TRY(size_is(nZ, N, 11));
-    translating_camera_features_(R, p_WC, v_WC, a_WC, pts.d, N, f, cx, cy, s, sd, sdd, Z);
+    translating_camera_features_(as_mat(a[0]), a[1].d, a[2].d, a[3].d, a[4].d, a[4].rows, a[5].x, a[6].x, a[7].x,
+                                 a[8].d, a[9].d, a[10].d, a[11].d);
     Py_RETURN_NONE;
 }
 
-/* ------------------------------------------------------------------------------------------------------------
- * The desired path and the admittance reference */
-
-static PyObject *k_desired_tool_position(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *desired_tool_position_k(Arg *a)
 {
-    double t, *P, *p, *v, *a;
-    int nP, np_, nv, na;
-    TRY(nargs_is(nargs, 5, "desired_tool_position"));
-    TRY(scalar(args, 0, &t));
-    TRY(vec(args, 1, IN, &P, &nP));
-    TRY(vec(args, 2, OUT, &p, &np_));
-    TRY(vec(args, 3, OUT, &v, &nv));
-    TRY(vec(args, 4, OUT, &a, &na));
-    TRY(size_is(nP, 11, 1));
-    TRY(size_is(np_, 3, 2));
-    TRY(size_is(nv, 3, 3));
-    TRY(size_is(na, 3, 4));
-    double hold_end = P[0], approach_end = P[1], c = P[2];
+    double t = a[0].x, *P = a[1].d, *p = a[2].d, *v = a[3].d, *acc = a[4].d;
+    double hold_end = P[PATH[P_HOLD]], approach_end = P[PATH[P_APPROACH]], c = P[PATH[P_CUBIC]];
     for (int i = 0; i < 3; i++) {
         v[i] = 0.0;
-        a[i] = 0.0;
+        acc[i] = 0.0;
     }
     if (t < hold_end) {
-        for (int i = 0; i < 3; i++) p[i] = P[3 + i];
+        for (int i = 0; i < 3; i++) p[i] = P[PATH[P_TARGET] + i];
         if (t < approach_end) {
             double d = approach_end - t;
             p[2] += c * pow(d, 3.0);
             v[2] = -3.0 * c * pow(d, 2.0);
-            a[2] = 6.0 * c * d;
+            acc[2] = 6.0 * c * d;
         }
         Py_RETURN_NONE;
     }
-    double R = P[6], w = P[7], th = w * (t - hold_end);
+    double R = P[PATH[P_RADIUS]], w = P[PATH[P_RATE]], th = w * (t - hold_end), *center = P + PATH[P_CENTER];
     double sn = sin(th), cs = cos(th);
-    p[0] = P[8] + R * sn;
-    p[1] = P[9] + R * cs;
-    p[2] = P[10];
+    p[0] = center[0] + R * sn;
+    p[1] = center[1] + R * cs;
+    p[2] = center[2];
     v[0] = R * w * cs;
     v[1] = -R * w * sn;
     v[2] = 0.0;
-    a[0] = -R * w * w * sn;
-    a[1] = -R * w * w * cs;
-    a[2] = 0.0;
+    acc[0] = -R * w * w * sn;
+    acc[1] = -R * w * w * cs;
+    acc[2] = 0.0;
     Py_RETURN_NONE;
 }
 
-static PyObject *k_reference_features(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *reference_features_k(Arg *a)
 {
-    Mat R, pts;
-    double *p_TC_W, *p_d, *v_d, *a_d, *n_W, e, ed, edd, f, cx, cy, *out;
-    int n1, n2, n3, n4, n5, nout;
-    TRY(nargs_is(nargs, 14, "reference_features"));
-    TRY(matrix(args, 0, IN, "C", &R));
-    TRY(vec(args, 1, IN, &p_TC_W, &n1));
-    TRY(vec(args, 2, IN, &p_d, &n2));
-    TRY(vec(args, 3, IN, &v_d, &n3));
-    TRY(vec(args, 4, IN, &a_d, &n4));
-    TRY(vec(args, 5, IN, &n_W, &n5));
-    TRY(matrix(args, 6, IN, "C", &pts));
-    TRY(scalar(args, 7, &e));
-    TRY(scalar(args, 8, &ed));
-    TRY(scalar(args, 9, &edd));
-    TRY(scalar(args, 10, &f));
-    TRY(scalar(args, 11, &cx));
-    TRY(scalar(args, 12, &cy));
-    TRY(vec(args, 13, OUT, &out, &nout));
-    int N = pts.rows, m = 2 * N;
-    if (R.rows != 3 || R.cols != 3 || pts.cols != 3) {
-        PyErr_SetString(PyExc_ValueError, "reference_features: R_WC is 3 x 3, p_WA N x 3");
-        return NULL;
-    }
-    TRY(check_points(N, 6));
-    TRY(size_is(n1, 3, 1));
-    TRY(size_is(n2, 3, 2));
-    TRY(size_is(n3, 3, 3));
-    TRY(size_is(n4, 3, 4));
-    TRY(size_is(n5, 3, 5));
-    TRY(size_is(nout, 3 * m + 3, 13));
-    double p[3], v[3], a[3], p_WC[3], Z[MAX_POINTS];
+    double *p_TC_W = a[1].d, *p_d = a[2].d, *v_d = a[3].d, *a_d = a[4].d, *n_W = a[5].d, *out = a[13].d;
+    double e = a[7].x, ed = a[8].x, edd = a[9].x;
+    int N = a[6].rows, m = 2 * N;
+    double p[3], v[3], acc[3], p_WC[3], Z[MAX_POINTS];
     for (int i = 0; i < 3; i++) {
         p[i] = p_d[i] - e * n_W[i];
         v[i] = v_d[i] - ed * n_W[i];
-        a[i] = a_d[i] - edd * n_W[i];
+        acc[i] = a_d[i] - edd * n_W[i];
         p_WC[i] = p[i] + p_TC_W[i];
     }
-    translating_camera_features_(R, p_WC, v, a, pts.d, N, f, cx, cy, out, out + m, out + 2 * m, Z);
+    translating_camera_features_(as_mat(a[0]), p_WC, v, acc, a[6].d, N, a[10].x, a[11].x, a[12].x, out, out + m,
+                                 out + 2 * m, Z);
     for (int i = 0; i < 3; i++) out[3 * m + i] = p[i];
     Py_RETURN_NONE;
 }
 
-static PyObject *k_admittance_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *admittance_step_k(Arg *a)
 {
-    Mat Ad;
-    double *Bd, *x, F_d, F_meas, k_p, k_j, period, *out;
-    int nB, nx, nout;
-    TRY(nargs_is(nargs, 9, "admittance_step"));
-    TRY(matrix(args, 0, IN, "C", &Ad));
-    TRY(vec(args, 1, IN, &Bd, &nB));
-    TRY(vec(args, 2, IN, &x, &nx));
-    TRY(scalar(args, 3, &F_d));
-    TRY(scalar(args, 4, &F_meas));
-    TRY(scalar(args, 5, &k_p));
-    TRY(scalar(args, 6, &k_j));
-    TRY(scalar(args, 7, &period));
-    TRY(vec(args, 8, OUT, &out, &nout));
-    if (Ad.rows != 2 || Ad.cols != 2) {
-        PyErr_SetString(PyExc_ValueError, "admittance_step: Ad is 2 x 2");
-        return NULL;
-    }
-    TRY(size_is(nB, 2, 1));
-    TRY(size_is(nx, 4, 2));
-    TRY(size_is(nout, 4, 8));
-    double e_f = F_d - F_meas;
+    double *Bd = a[1].d, *x = a[2].d, k_p = a[5].x, k_j = a[6].x, period = a[7].x, *out = a[8].d;
+    double e_f = a[3].x - a[4].x;
     if (!isfinite(e_f)) Py_RETURN_FALSE;
-    double e = x[0], ed = x[1], integral = x[2];
+    double e = x[ADMITTANCE[X_E]], ed = x[ADMITTANCE[X_ED]], integral = x[ADMITTANCE[X_INT]];
     double u = k_p * e_f + k_j * integral, x2[2] = {e, ed}, y[2];
-    dot_mv(Ad, x2, y);
+    dot_mv(as_mat(a[0]), x2, y);
     y[0] = y[0] + Bd[0] * u;
     y[1] = y[1] + Bd[1] * u;
-    out[0] = y[0];
-    out[1] = y[1];
-    out[2] = integral + e_f * period;
-    out[3] = (y[1] - ed) / period;
+    out[ADMITTANCE[X_E]] = y[0];
+    out[ADMITTANCE[X_ED]] = y[1];
+    out[ADMITTANCE[X_INT]] = integral + e_f * period;
+    out[ADMITTANCE[X_EDD]] = (y[1] - ed) / period;
     Py_RETURN_TRUE;
 }
 
-/* ------------------------------------------------------------------------------------------------------------
- * The controller's model of the arm: feature kinematics */
-
-static PyObject *k_feature_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *feature_kinematics_k(Arg *a)
 {
-    Mat J_WC, J_C, J_s;
-    double *v, *s, *Z, *A, f, cx, cy, *s_dot, *Jdot;
-    int nv, ns, N, nA, nsd, nJd;
-    TRY(nargs_is(nargs, 12, "feature_kinematics"));
-    TRY(matrix(args, 0, IN, "F", &J_WC));
-    TRY(vec(args, 1, IN, &v, &nv));
-    TRY(vec(args, 2, IN, &s, &ns));
-    TRY(vec(args, 3, IN, &Z, &N));
-    TRY(vec(args, 4, IN, &A, &nA));
-    TRY(scalar(args, 5, &f));
-    TRY(scalar(args, 6, &cx));
-    TRY(scalar(args, 7, &cy));
-    TRY(matrix(args, 8, OUT, "F", &J_C));
-    TRY(matrix(args, 9, OUT, "C", &J_s));
-    TRY(vec(args, 10, OUT, &s_dot, &nsd));
-    TRY(vec(args, 11, OUT, &Jdot, &nJd));
-    int n = J_WC.cols, m = 2 * N;
-    TRY(check_points(N, 3));
-    if (J_WC.rows != 6 || J_C.rows != 6 || J_C.cols != n || J_s.rows != m || J_s.cols != n || n > MAX_JOINTS) {
-        PyErr_SetString(PyExc_ValueError, "feature_kinematics: J_WC and J_C are 6 x n, J_s 2N x n");
-        return NULL;
-    }
-    TRY(size_is(nv, n, 1));
-    TRY(size_is(ns, m, 2));
-    TRY(size_is(nA, 6, 4));
-    TRY(size_is(nsd, m, 10));
-    TRY(size_is(nJd, m, 11));
+    Mat J_WC = as_mat(a[0]), J_C = as_mat(a[8]);
+    double *v = a[1].d, *s = a[2].d, *Z = a[3].d, *A = a[4].d, f = a[5].x, cx = a[6].x, cy = a[7].x;
+    int n = J_WC.cols, N = a[3].rows, m = 2 * N;
     for (int c = 0; c < n; c++)
         for (int r = 0; r < 3; r++) {
             J_C.d[6 * c + r] = AT(J_WC, 3 + r, c);
@@ -664,7 +649,7 @@ static PyObject *k_feature_kinematics(PyObject *self, PyObject *const *args, Py_
         }
     double L[12 * MAX_POINTS];
     interaction_matrix_(s, Z, N, f, cx, cy, L);
-    dot_mm(mat(L, m, 6, 'C'), J_C, J_s.d);
+    dot_mm(mat(L, m, 6, 'C'), J_C, a[9].d);
     double V[6];
     dot_mv(J_C, v, V);
     double *v_C = V, *w_C = V + 3;
@@ -687,16 +672,9 @@ static PyObject *k_feature_kinematics(PyObject *self, PyObject *const *args, Py_
     for (int i = 0; i < N; i++)
         for (int c = 0; c < 3; c++) pddot[3 * i + c] = ((vS[c] - a_C[c]) - pSa[3 * i + c]) - pdS[3 * i + c];
     double s_p[2 * MAX_POINTS];
-    project_with_derivatives_(p, N, pdot, N, pddot, N, f, cx, cy, s_p, s_dot, Jdot);
+    project_with_derivatives_(p, N, pdot, N, pddot, N, f, cx, cy, s_p, a[10].d, a[11].d);
     Py_RETURN_NONE;
 }
-
-/* ------------------------------------------------------------------------------------------------------------
- * Control laws */
-
-#define LAW_LEAKAGE 0
-#define LAW_INTEGRAL 1
-#define LAW_STATIC 2
 
 /* J_sᵀJ_s and J_sᵀb into JtJ (n x n, row-major) and Jtb, as np.dot(J_s.T, ...) computes them. */
 static void normal_equations(Mat J_s, const double *b, double *JtJ, double *Jtb)
@@ -706,90 +684,39 @@ static void normal_equations(Mat J_s, const double *b, double *JtJ, double *Jtb)
     dot_mv(Jt, b, Jtb);
 }
 
-static int check_normal_equations(Mat J_s, Mat JtJ, int nJtb, int m, int k)
+static PyObject *sliding_mode_law_k(Arg *a)
 {
-    if (J_s.rows != m || JtJ.rows != J_s.cols || JtJ.cols != J_s.cols || nJtb != J_s.cols) {
-        PyErr_Format(PyExc_ValueError, "argument %d: J_s is m x n with m = %d, JtJ n x n, Jtb n", k, m);
-        return -1;
-    }
-    return 0;
-}
-
-static PyObject *k_sliding_mode_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    double *s, *s_r, *s_r_dot, *s_r_ddot, *xi1, *xi2, *xi1_dot, *s_dot, *Jdot, *k, *e_c, *r, *k_used, *b, *Jtb;
-    int n[15];
-    Mat J_s, P, JtJ;
-    long law;
-    TRY(nargs_is(nargs, 19, "sliding_mode_law"));
-    double **vin[9] = {&s, &s_r, &s_r_dot, &s_r_ddot, &xi1, &xi2, &xi1_dot, &s_dot, &Jdot};
-    for (int i = 0; i < 9; i++) TRY(vec(args, i, IN, vin[i], &n[i]));
-    TRY(matrix(args, 9, IN, "C", &J_s));
-    TRY(vec(args, 10, IN, &k, &n[10]));
-    TRY(matrix(args, 11, IN, "C", &P));
-    TRY(integer(args, 12, &law));
-    double **vout[4] = {&e_c, &r, &k_used, &b};
-    for (int i = 0; i < 4; i++) TRY(vec(args, 13 + i, OUT, vout[i], &n[11 + i]));
-    TRY(matrix(args, 17, OUT, "C", &JtJ));
-    int nJtb;
-    TRY(vec(args, 18, OUT, &Jtb, &nJtb));
-    int m = n[0];
-    for (int i = 1; i < 9; i++) TRY(size_is(n[i], m, i));
-    TRY(size_is(n[10], m, 10));
-    for (int i = 11; i < 15; i++) TRY(size_is(n[i], m, i + 2));
-    if (P.rows != 5 || P.cols != m) {
-        PyErr_SetString(PyExc_ValueError, "sliding_mode_law: P is 5 x m (lambda, phi, h1, h2, a)");
-        return NULL;
-    }
-    TRY(check_normal_equations(J_s, JtJ, nJtb, m, 9));
-    if (m > 2 * MAX_POINTS) {
-        PyErr_SetString(PyExc_ValueError, "sliding_mode_law: too many features");
-        return NULL;
-    }
-    const double *lam = P.d, *phi = P.d + m, *h1 = P.d + 2 * m, *h2 = P.d + 3 * m, *a = P.d + 4 * m;
+    const double *s = a[0].d, *s_r = a[1].d, *s_r_dot = a[2].d, *s_r_ddot = a[3].d, *xi1 = a[4].d, *xi2 = a[5].d;
+    const double *xi1_dot = a[6].d, *s_dot = a[7].d, *Jdot = a[8].d, *k = a[10].d, *P = a[11].d;
+    double *e_c = a[13].d, *r = a[14].d, *k_used = a[15].d, *b = a[16].d;
+    long law = a[12].i;
+    int m = a[0].rows;
+    const double *lam = P + SLIDING[S_LAM] * m, *phi = P + SLIDING[S_PHI] * m, *h1 = P + SLIDING[S_H1] * m;
+    const double *h2 = P + SLIDING[S_H2] * m, *gain = P + SLIDING[S_A] * m;
     double e_c_dot[2 * MAX_POINTS];
     for (int i = 0; i < m; i++) {
         e_c[i] = (s[i] - s_r[i]) - xi1[i];
         e_c_dot[i] = (s_dot[i] - s_r_dot[i]) - xi1_dot[i];
         r[i] = e_c_dot[i] + lam[i] * e_c[i];
-        k_used[i] = law == LAW_STATIC ? a[i] * fabs(r[i]) : k[i];
+        k_used[i] = law == LAW_STATIC ? gain[i] * fabs(r[i]) : k[i];
     }
     for (int i = 0; i < m; i++) {
         double v_cmd = s_r_ddot[i] - h1[i] * xi1_dot[i] - h2[i] * xi2[i] - lam[i] * e_c_dot[i];
         v_cmd = v_cmd - k_used[i] * np_sign(r[i]) - phi[i] * r[i];
         b[i] = v_cmd - Jdot[i];
     }
-    normal_equations(J_s, b, JtJ.d, Jtb);
+    normal_equations(as_mat(a[9]), b, a[17].d, a[18].d);
     Py_RETURN_NONE;
 }
 
-static PyObject *k_computed_torque(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *computed_torque_k(Arg *a)
 {
-    Mat M, J_tip;
-    double *qdd, *Cv, *tau_g, *n_W, F_n, *tau;
-    int nq, nC, ng, nn, nt;
-    TRY(nargs_is(nargs, 8, "computed_torque"));
-    TRY(matrix(args, 0, IN, "CF", &M));
-    TRY(vec(args, 1, IN, &qdd, &nq));
-    TRY(vec(args, 2, IN, &Cv, &nC));
-    TRY(vec(args, 3, IN, &tau_g, &ng));
-    TRY(matrix(args, 4, IN, "F", &J_tip));
-    TRY(vec(args, 5, IN, &n_W, &nn));
-    TRY(scalar(args, 6, &F_n));
-    TRY(vec(args, 7, OUT, &tau, &nt));
-    int n = nt;
-    if (M.rows != n || M.cols != n || J_tip.rows != 3 || J_tip.cols != n || n > MAX_JOINTS) {
-        PyErr_SetString(PyExc_ValueError, "computed_torque: M is n x n, J_tip 3 x n");
-        return NULL;
-    }
-    TRY(size_is(nq, n, 1));
-    TRY(size_is(nC, n, 2));
-    TRY(size_is(ng, n, 3));
-    TRY(size_is(nn, 3, 5));
+    double *qdd = a[1].d, *Cv = a[2].d, *tau_g = a[3].d, *n_W = a[5].d, F_n = a[6].x, *tau = a[7].d;
+    int n = a[7].rows;
     double Fn[3], Mq[MAX_JOINTS], JF[MAX_JOINTS];
     for (int i = 0; i < 3; i++) Fn[i] = F_n * n_W[i];
-    dot_mv(M, qdd, Mq);
-    dot_mv(transposed(J_tip), Fn, JF);
+    dot_mv(as_mat(a[0]), qdd, Mq);
+    dot_mv(transposed(as_mat(a[4])), Fn, JF);
     int ok = 1;
     for (int i = 0; i < n; i++) {
         tau[i] = Mq[i] + Cv[i] - tau_g[i] - JF[i];
@@ -798,67 +725,36 @@ static PyObject *k_computed_torque(PyObject *self, PyObject *const *args, Py_ssi
     return PyBool_FromLong(ok);
 }
 
-static PyObject *k_update_gain(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *update_gain_k(Arg *a)
 {
-    double *k, *r, period, *k_next;
-    int nk, nr, nkn;
-    long law;
-    Mat G;
-    TRY(nargs_is(nargs, 6, "update_gain"));
-    TRY(vec(args, 0, IN, &k, &nk));
-    TRY(vec(args, 1, IN, &r, &nr));
-    TRY(integer(args, 2, &law));
-    TRY(matrix(args, 3, IN, "C", &G));
-    TRY(scalar(args, 4, &period));
-    TRY(vec(args, 5, OUT, &k_next, &nkn));
-    TRY(size_is(nr, nk, 1));
-    TRY(size_is(nkn, nk, 5));
-    if (G.rows != 3 || G.cols != nk) {
-        PyErr_SetString(PyExc_ValueError, "update_gain: G is 3 x m");
-        return NULL;
-    }
-    const double *G0 = G.d, *G1 = G.d + nk, *G2 = G.d + 2 * nk;
-    for (int i = 0; i < nk; i++) {
+    double *k = a[0].d, *r = a[1].d, *G = a[3].d, period = a[4].x, *k_next = a[5].d;
+    long law = a[2].i;
+    int m = a[0].rows;
+    const double *decay = G + GAIN[G_DECAY] * m, *leak = G + GAIN[G_LEAK] * m, *gain = G + GAIN[G_A] * m;
+    for (int i = 0; i < m; i++) {
         double ar = fabs(r[i]);
         if (law == LAW_LEAKAGE)
-            k_next[i] = G0[i] * k[i] + G1[i] * ar;
+            k_next[i] = decay[i] * k[i] + leak[i] * ar;
         else if (law == LAW_INTEGRAL)
-            k_next[i] = k[i] + G2[i] * ar * period;
+            k_next[i] = k[i] + gain[i] * ar * period;
         else
-            k_next[i] = G2[i] * ar;
+            k_next[i] = gain[i] * ar;
     }
     Py_RETURN_NONE;
 }
 
-static PyObject *k_pvfc_vision(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *pvfc_vision_k(Arg *a)
 {
-    double *s, *s_d, *s_d_dot, *s_d_ddot, *s_dot, *Jdot, K_dv, K_pv, *e_s, *b, *Jtb;
-    int n[8], nJtb;
-    Mat J_s, JtJ;
-    TRY(nargs_is(nargs, 13, "pvfc_vision"));
-    double **vin[6] = {&s, &s_d, &s_d_dot, &s_d_ddot, &s_dot, &Jdot};
-    for (int i = 0; i < 6; i++) TRY(vec(args, i, IN, vin[i], &n[i]));
-    TRY(scalar(args, 6, &K_dv));
-    TRY(scalar(args, 7, &K_pv));
-    TRY(matrix(args, 8, IN, "C", &J_s));
-    TRY(vec(args, 9, OUT, &e_s, &n[6]));
-    TRY(vec(args, 10, OUT, &b, &n[7]));
-    TRY(matrix(args, 11, OUT, "C", &JtJ));
-    TRY(vec(args, 12, OUT, &Jtb, &nJtb));
-    int m = n[0];
-    for (int i = 1; i < 8; i++) TRY(size_is(n[i], m, i < 6 ? i : i + 3));
-    TRY(check_normal_equations(J_s, JtJ, nJtb, m, 8));
-    for (int i = 0; i < m; i++) {
+    double *s = a[0].d, *s_d = a[1].d, *s_d_dot = a[2].d, *s_d_ddot = a[3].d, *s_dot = a[4].d, *Jdot = a[5].d;
+    double K_dv = a[6].x, K_pv = a[7].x, *e_s = a[9].d, *b = a[10].d;
+    for (int i = 0; i < a[0].rows; i++) {
         e_s[i] = s[i] - s_d[i];
         double a_vision = s_d_ddot[i] - K_dv * (s_dot[i] - s_d_dot[i]) - K_pv * e_s[i];
         b[i] = a_vision - Jdot[i];
     }
-    normal_equations(J_s, b, JtJ.d, Jtb);
+    normal_equations(as_mat(a[8]), b, a[11].d, a[12].d);
     Py_RETURN_NONE;
 }
-
-/* ------------------------------------------------------------------------------------------------------------
- * Sensors, auxiliary dynamics, saturation */
 
 static void cross(const double *a, const double *b, double *out)
 {
@@ -868,69 +764,31 @@ static void cross(const double *a, const double *b, double *out)
 }
 
 /* The contact force on the tool in world: the weld's reaction less the tool's weight and inertia. */
-static int contact_force_(PyObject *const *args, double *f)
+static PyObject *contact_force_k(Arg *a)
 {
-    Mat X;
-    double *f_reaction, *p_T, *w, *A, mass, *g;
-    int n1, n2, n3, nA, ng;
-    if (matrix(args, 0, IN, "F", &X) || vec(args, 1, IN, &f_reaction, &n1) ||
-        vec(args, 2, IN, &p_T, &n2) || vec(args, 3, IN, &w, &n3) || vec(args, 4, IN, &A, &nA) ||
-        scalar(args, 5, &mass) || vec(args, 6, IN, &g, &ng))
-        return -1;
-    if (X.rows != 3 || X.cols != 4) {
-        PyErr_SetString(PyExc_ValueError, "contact_force: X_WT is 3 x 4");
-        return -1;
-    }
-    if (size_is(n1, 3, 1) || size_is(n2, 3, 2) || size_is(n3, 3, 3) || size_is(nA, 6, 4) || size_is(ng, 3, 6))
-        return -1;
+    Mat X = as_mat(a[0]);
+    double *f_reaction = a[1].d, *p_T = a[2].d, *w = a[3].d, *A = a[4].d, mass = a[5].x, *g = a[6].d, *f = a[8].d;
     double R[9], f_W[3], p_W[3], c1[3], c2[3], c3[3];
     for (int c = 0; c < 3; c++)
         for (int r = 0; r < 3; r++) R[3 * c + r] = AT(X, r, c); /* column-major, as RotationMatrix.matrix() is */
     Mat RW = mat(R, 3, 3, 'F');
     dot_mv(RW, f_reaction, f_W);
     dot_mv(RW, p_T, p_W);
-    const double *alpha = A, *a = A + 3;
+    const double *alpha = A, *acc = A + 3;
     cross(alpha, p_W, c1);
     cross(w, p_W, c2);
     cross(w, c2, c3);
     for (int i = 0; i < 3; i++) {
-        double a_cm = a[i] + (c1[i] + c3[i]);
+        double a_cm = acc[i] + (c1[i] + c3[i]);
         f[i] = mass * (a_cm - g[i]) - f_W[i];
     }
-    return 0;
+    return PyFloat_FromDouble(ddot_(3, a[7].d, f));
 }
 
-static PyObject *k_contact_force(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *adm_advance_k(Arg *a)
 {
-    double *n_W, *out;
-    int nn, nout;
-    TRY(nargs_is(nargs, 9, "contact_force"));
-    TRY(vec(args, 7, IN, &n_W, &nn));
-    TRY(vec(args, 8, OUT, &out, &nout));
-    TRY(size_is(nn, 3, 7));
-    TRY(size_is(nout, 3, 8));
-    if (contact_force_(args, out)) return NULL;
-    return PyFloat_FromDouble(ddot_(3, n_W, out));
-}
-
-static PyObject *k_adm_advance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    double *xi, *dtau, *G;
-    int nxi, n, nG;
-    Mat T, out;
-    TRY(nargs_is(nargs, 5, "adm_advance"));
-    TRY(vec(args, 0, IN, &xi, &nxi));
-    TRY(vec(args, 1, IN, &dtau, &n));
-    TRY(vec(args, 2, IN, &G, &nG));
-    TRY(matrix(args, 3, IN, "C", &T));
-    TRY(matrix(args, 4, OUT, "C", &out));
-    int m = T.cols;
-    if (T.rows != 6 || out.rows != 3 || out.cols != m || m > 2 * MAX_POINTS) {
-        PyErr_SetString(PyExc_ValueError, "adm_advance: T is 6 x m, out 3 x m");
-        return NULL;
-    }
-    TRY(size_is(nxi, 2 * m, 0));
-    TRY(size_is(nG, m * n, 2));
+    double *xi = a[0].d, *dtau = a[1].d, *G = a[2].d, *T = a[3].d, *out = a[4].d;
+    int m = a[3].cols, n = a[1].rows;
     int any_dtau = 0;
     for (int j = 0; j < n; j++) any_dtau = any_dtau || dtau[j] != 0.0;
     double dr[2 * MAX_POINTS];
@@ -938,127 +796,75 @@ static PyObject *k_adm_advance(PyObject *self, PyObject *const *args, Py_ssize_t
         dot_mv(mat(G, m, n, 'C'), dtau, dr);
     else
         memset(dr, 0, sizeof(double) * (size_t)m);
-    const double *T0 = T.d, *T1 = T.d + m, *T2 = T.d + 2 * m, *T3 = T.d + 3 * m, *T4 = T.d + 4 * m, *T5 = T.d + 5 * m;
+    const double *a1 = T + ADM[T_A1] * m, *c12 = T + ADM[T_C12] * m, *g1 = T + ADM[T_G1] * m;
+    const double *a2 = T + ADM[T_A2] * m, *g2 = T + ADM[T_G2] * m, *minus_h1 = T + ADM[T_MINUS_H1] * m;
     for (int i = 0; i < m; i++) {
-        double x1 = T0[i] * xi[i] + T1[i] * xi[m + i] + T2[i] * dr[i];
-        double x2 = T3[i] * xi[m + i] + T4[i] * dr[i];
-        out.d[i] = x1;
-        out.d[m + i] = x2;
-        out.d[2 * m + i] = T5[i] * x1 + x2;
+        double x1 = a1[i] * xi[i] + c12[i] * xi[m + i] + g1[i] * dr[i];
+        double x2 = a2[i] * xi[m + i] + g2[i] * dr[i];
+        out[i] = x1;
+        out[m + i] = x2;
+        out[2 * m + i] = minus_h1[i] * x1 + x2;
     }
     Py_RETURN_NONE;
 }
 
-static PyObject *k_saturate(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *saturate_k(Arg *a)
 {
-    double *tau, *lo, *hi, fraction, *w, *out;
-    int n, n1, n2, n4, n5;
-    TRY(nargs_is(nargs, 6, "saturate"));
-    TRY(vec(args, 0, IN, &tau, &n));
-    TRY(vec(args, 1, IN, &lo, &n1));
-    TRY(vec(args, 2, IN, &hi, &n2));
-    TRY(scalar(args, 3, &fraction));
-    TRY(vec(args, 4, IN, &w, &n4));
-    TRY(vec(args, 5, OUT, &out, &n5));
-    TRY(size_is(n1, n, 1));
-    TRY(size_is(n2, n, 2));
-    TRY(size_is(n4, n, 4));
-    TRY(size_is(n5, n, 5));
-    for (int i = 0; i < n; i++) {
+    double *tau = a[0].d, *lo = a[1].d, *hi = a[2].d, fraction = a[3].x, *w = a[4].d, *out = a[5].d;
+    for (int i = 0; i < a[0].rows; i++) {
         double x = np_minimum(np_maximum(tau[i], lo[i]), hi[i]);
         out[i] = fraction > 0.0 ? x + fraction * fabs(x) * w[i] : x;
     }
     Py_RETURN_NONE;
 }
 
-static PyObject *k_saturation_loss(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *saturation_loss_k(Arg *a)
 {
-    double *tau, *lo, *hi, *out;
-    int n, n1, n2, n3;
-    TRY(nargs_is(nargs, 4, "saturation_loss"));
-    TRY(vec(args, 0, IN, &tau, &n));
-    TRY(vec(args, 1, IN, &lo, &n1));
-    TRY(vec(args, 2, IN, &hi, &n2));
-    TRY(vec(args, 3, OUT, &out, &n3));
-    TRY(size_is(n1, n, 1));
-    TRY(size_is(n2, n, 2));
-    TRY(size_is(n3, n, 3));
-    for (int i = 0; i < n; i++) out[i] = np_minimum(np_maximum(tau[i], lo[i]), hi[i]) - tau[i];
+    double *tau = a[0].d, *lo = a[1].d, *hi = a[2].d, *out = a[3].d;
+    for (int i = 0; i < a[0].rows; i++) out[i] = np_minimum(np_maximum(tau[i], lo[i]), hi[i]) - tau[i];
     Py_RETURN_NONE;
 }
 
-/* ------------------------------------------------------------------------------------------------------------ */
+/* The signatures (parse()): argument names and meanings are those of drake_vsadmit/model/reference_kernels.py. */
+KERNEL(all_finite, "v?")
+KERNEL(project_with_derivatives, "CN,3 C?,3 C?,3 d d d o2N o2N o2N")
+KERNEL(interaction_matrix, "v2N vN d d d W2N,6")
+KERNEL(camera_measure, "F3,4 CN,3 d d d d d o2N oN")
+KERNEL(translating_camera_features, "C3,3 v3 v3 v3 CN,3 d d d o2N o2N o2N oN")
+KERNEL(desired_tool_position, "d vP o3 o3 o3")
+KERNEL(reference_features, "C3,3 v3 v3 v3 v3 v3 CN,3 d d d d d d o6N+3")
+KERNEL(admittance_step, "C2,2 v2 vX d d d d d oX")
+KERNEL(feature_kinematics, "F6,n vn v2N vN v6 d d d X6,n W2N,n o2N o2N")
+KERNEL(sliding_mode_law, "vm vm vm vm vm vm vm vm vm Cm,n vm CS,m i om om om om Wn,n on")
+KERNEL(computed_torque, "An,n vn vn vn F3,n v3 d on")
+KERNEL(update_gain, "vm vm i CG,m d om")
+KERNEL(pvfc_vision, "vm vm vm vm vm vm d d Cm,n om om Wn,n on")
+KERNEL(contact_force, "F3,4 v3 v3 v3 v6 d v3 v3 o3")
+KERNEL(adm_advance, "v2m vn vmn CT,m W3,m")
+KERNEL(saturate, "vn vn vn d vn on")
+KERNEL(saturation_loss, "vn vn vn on")
 
-#define K(name, doc) {#name, (PyCFunction)(void (*)(void))k_##name, METH_FASTCALL, doc}
+#define K(name) {#name, (PyCFunction)(void (*)(void))k_##name, METH_FASTCALL, "drake_vsadmit.model.reference_kernels." #name ", compiled."}
 
 static PyMethodDef methods[] = {
-    K(all_finite, "all_finite(x) -> bool: np.all(np.isfinite(x))."),
-    K(project_with_derivatives,
-      "project_with_derivatives(p, pd, pdd, f, cx, cy, s, sd, sdd): geometry.camera.project_with_derivatives into "
-      "s, sd, sdd (2N each); pd, pdd one row per point or one shared row."),
-    K(interaction_matrix, "interaction_matrix(s, Z, f, cx, cy, L): geometry.camera.interaction_matrix into L (2N x 6)."),
-    K(camera_measure,
-      "camera_measure(X_WC, p_WA, f, cx, cy, width, height, s, Z) -> bool: CameraFeatureSensor.measure for the pose "
-      "X_WC (3 x 4, GetAsMatrix34()): noise-free features s (NaN behind the camera) and depths Z; whether every "
-      "point is visible (visibility_violations is empty)."),
-    K(translating_camera_features,
-      "translating_camera_features(R_WC, p_WC, v_WC, a_WC, p_WA, f, cx, cy, s, sd, sdd, Z): "
-      "geometry.camera.features_of_translating_camera into s, sd, sdd (2N) and Z (N)."),
-    K(desired_tool_position,
-      "desired_tool_position(t, params, p, v, a): geometry.trajectory.desired_tool_position into p, v, a; params is "
-      "[hold_end, approach_end, cubic, target (3), R, w, center (3)] (DesiredTrajectory packs it)."),
-    K(reference_features,
-      "reference_features(R_WC, p_TC_W, p_d, v_d, a_d, n_W, p_WA, e, ed, edd, f, cx, cy, out): "
-      "VisionAdmittanceReference's exact mapping, p_r = p_d - e n and the features seen from p_r + p_TC_W: "
-      "out = [s_r, s_r_dot, s_r_ddot (2N each), p_r (3)]."),
-    K(admittance_step,
-      "admittance_step(Ad, Bd, x, F_d, F_meas, k_p, k_j, period, out) -> bool: VisionAdmittanceReference's update, "
-      "x = [e, e_dot, integral of e_f, mean e_ddot] -> out; False for a non-finite force error."),
-    K(feature_kinematics,
-      "feature_kinematics(J_WC, v, s, Z, A_bias, f, cx, cy, J_C, J_s, s_dot, Jdot_s_v): ArmModel.evaluate's feature "
-      "kinematics: J_C (6 x n, [v; w] rows, column-major) from Drake's camera Jacobian J_WC ([w; v] rows), "
-      "J_s = L_s J_C, s_dot = J_s v and Jdot_s v from the camera's bias acceleration [alpha; a]."),
-    K(sliding_mode_law,
-      "sliding_mode_law(s, s_r, s_r_dot, s_r_ddot, xi1, xi2, xi1_dot, s_dot, Jdot_s_v, J_s, k, P, law, e_c, r, "
-      "k_used, b, JtJ, Jtb): LTASMC / ASMC up to the solve: e_c, r (29)-(30), the gains in use, the feature "
-      "acceleration command (32)-(33) less Jdot_s v (b), and the normal equations. P rows: lambda, phi, h1, h2, a."),
-    K(computed_torque,
-      "computed_torque(M, qdd, Cv, tau_g, J_tip, n_W, F_n, tau) -> bool: tau = M qdd + C v - g - J_tip^T (F_n n); M "
-      "column- or row-major; whether tau is finite."),
-    K(update_gain,
-      "update_gain(k, r, law, G, period, k_next): systems.ltasmc.update_gain; G rows exp(-mu T), "
-      "(1 - exp(-mu T))/mu, a."),
-    K(pvfc_vision,
-      "pvfc_vision(s, s_d, s_d_dot, s_d_ddot, s_dot, Jdot_s_v, K_dv, K_pv, J_s, e_s, b, JtJ, Jtb): PVFC's "
-      "feature-space PD up to the solve."),
-    K(contact_force,
-      "contact_force(X_WT, f_reaction, p_TTcm_T, w_WT, A_WT, mass, g_W, n_W, out) -> float: the contact force on "
-      "the tool in world [N] into out (3) and its normal part n . f (systems.force_sensor.contact_force_W and "
-      "contact_normal_force), from the weld's reaction, the tool's pose (3 x 4), angular velocity and spatial "
-      "acceleration [alpha; a]."),
-    K(adm_advance,
-      "adm_advance(xi, delta_tau, G_flat, T, out): AuxiliaryDynamics.advanced_state and xi1_dot: out rows xi1(t_k), "
-      "xi2(t_k), xi1_dot(t_k); T rows a1, c12, g1, a2, g2, -h1."),
-    K(saturate, "saturate(tau, lo, hi, fraction, w, out): sat(tau) (eq. 2) plus fraction |sat(tau)| w when fraction > 0."),
-    K(saturation_loss, "saturation_loss(tau, lo, hi, out): delta_tau = sat(tau) - tau."),
-    {NULL, NULL, 0, NULL},
+    K(all_finite), K(project_with_derivatives), K(interaction_matrix), K(camera_measure),
+    K(translating_camera_features), K(desired_tool_position), K(reference_features), K(admittance_step),
+    K(feature_kinematics), K(sliding_mode_law), K(computed_torque), K(update_gain), K(pvfc_vision),
+    K(contact_force), K(adm_advance), K(saturate), K(saturation_loss), {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_kernels",
-    "The blocks' per-tick mathematics in C (drake_vsadmit.model.kernels re-exports and documents them).", -1, methods,
-    NULL, NULL, NULL, NULL,
+    PyModuleDef_HEAD_INIT, "_kernels", "The blocks' per-tick mathematics in C (see drake_vsadmit.model.kernels).",
+    -1, methods, NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__kernels(void)
 {
     import_array();
-    if (import_blas() != 0) return NULL;
+    if (import_blas() != 0 || import_layouts() != 0) return NULL;
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
-    if (PyModule_AddIntConstant(m, "LAW_LEAKAGE", LAW_LEAKAGE) || PyModule_AddIntConstant(m, "LAW_INTEGRAL", LAW_INTEGRAL) ||
-        PyModule_AddIntConstant(m, "LAW_STATIC", LAW_STATIC) || PyModule_AddIntConstant(m, "MAX_POINTS", MAX_POINTS) ||
-        PyModule_AddIntConstant(m, "MAX_JOINTS", MAX_JOINTS)) {
+    if (PyModule_AddIntConstant(m, "MAX_POINTS", MAX_POINTS) || PyModule_AddIntConstant(m, "MAX_JOINTS", MAX_JOINTS)) {
         Py_DECREF(m);
         return NULL;
     }

@@ -74,9 +74,6 @@ ADAPTIVE_LAWS = ("leakage", *ASMC_LAWS)
 #: The codes of ADAPTIVE_LAWS that the compiled kernels take.
 LAW_CODES = {name: i for i, name in enumerate(ADAPTIVE_LAWS)}
 LAW_LEAKAGE, LAW_INTEGRAL, LAW_STATIC = (LAW_CODES[n] for n in ADAPTIVE_LAWS)
-#: The stack buffers of the compiled kernels: at most this many feature points and joints.
-MAX_POINTS = 64
-MAX_JOINTS = 32
 
 
 def pack_path(cfg: TrajectoryConfig) -> np.ndarray:

@@ -78,15 +78,51 @@ def K(request):
     return request.param
 
 
-def test_both_implementations_define_every_kernel_and_the_declared_constants():
+def test_both_implementations_define_every_kernel():
     for impl in (REFERENCE, COMPILED):
         if impl is not None:
             missing = [name for name in kernels.KERNEL_NAMES if not callable(getattr(impl, name, None))]
             assert missing == [], impl.__name__
-    if COMPILED is not None:  # the codes and limits the C was built with are the Python declarations
-        assert (COMPILED.LAW_LEAKAGE, COMPILED.LAW_INTEGRAL, COMPILED.LAW_STATIC) == (
-            laws.LAW_LEAKAGE, laws.LAW_INTEGRAL, laws.LAW_STATIC)  # fmt: skip
-        assert (COMPILED.MAX_POINTS, COMPILED.MAX_JOINTS) == (laws.MAX_POINTS, laws.MAX_JOINTS)
+
+
+_REORDERED_LAYOUTS = """
+import numpy as np
+from drake_vsadmit.model import laws
+# Declared in another order before the compiled module is loaded: it must follow the declarations.
+laws.SLIDING_LAYOUT = laws.Layout("a", "h2", "lam", "h1", "phi")
+laws.GAIN_LAYOUT = laws.Layout("a", "leak_gain", "decay")
+laws.ADMITTANCE_LAYOUT = laws.Layout("integral", "e_ddot", "e_dot", "e")
+laws.PATH_LAYOUT = laws.Layout(("circle_center_W_m", 3), "circle_rate_rad_per_s", "hold_end_s", "approach_end_s",
+                               ("approach_target_W_m", 3), "circle_radius_m", "approach_cubic_m_per_s3")
+from drake_vsadmit.model import kernels
+from drake_vsadmit.config import TrajectoryConfig
+C, R = kernels.implementation("compiled"), kernels.implementation("reference")
+rng = np.random.default_rng(0)
+m, n = 8, 6
+P = laws.SLIDING_LAYOUT.stack(**{f: rng.uniform(1, 20, m) for f in laws.SLIDING_LAYOUT.offsets})
+G = laws.gain_constants(rng.uniform(1, 20, m), rng.uniform(1, 20, m), 1e-3)
+args = [rng.normal(size=m) for _ in range(9)] + [rng.normal(size=(m, n)), rng.uniform(0, 5, m), P]
+x, Ad, Bd, params = rng.normal(size=4), rng.normal(size=(2, 2)), rng.normal(size=2), laws.pack_path(TrajectoryConfig())
+for law in laws.LAW_CODES.values():
+    outs = {}
+    for impl in (C, R):
+        o = [np.empty(m) for _ in range(5)] + [np.empty((n, n)), np.empty(n), np.empty(4)]
+        o += [np.empty(3) for _ in "pva"]
+        impl.sliding_mode_law(*args, law, *o[:4], o[5], o[6])
+        impl.update_gain(o[2], o[1], law, G, 1e-3, o[4])
+        impl.admittance_step(Ad, Bd, x, 10.0, 3.0, 0.1, 0.2, 1e-3, o[7])
+        impl.desired_tool_position(4.2, params, *o[8:])
+        outs[impl] = o
+    assert all(np.array_equal(a, b) for a, b in zip(outs[C], outs[R])), law
+print("ok")
+"""
+
+
+@pytest.mark.skipif(COMPILED is None, reason="the compiled kernels are not built")
+def test_the_compiled_kernels_take_the_layouts_from_their_python_declarations():
+    proc = subprocess.run([sys.executable, "-c", _REORDERED_LAYOUTS], capture_output=True, text=True, timeout=300,
+                          check=False)  # fmt: skip
+    assert proc.stdout.split() == ["ok"], proc.stderr
 
 
 @pytest.mark.parametrize("shared_rate", [False, True])
