@@ -27,9 +27,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_vsadmit.config import Config, ConfigError, RobotConfig, SurfaceConfig
 from drake_vsadmit.files import resources
-from drake_vsadmit.geometry.camera import (
-    PinholeIntrinsics,
-)
+from drake_vsadmit.geometry.camera import PinholeIntrinsics
+from drake_vsadmit.model import kernels
 
 #: The shipped URDF folder (the repository's ``urdf/``; in a wheel install, its package data).
 URDF_DIR = resources.urdf_dir()
@@ -287,11 +286,6 @@ class ArmModel:
         self._world = plant.world_frame()
         self._focal = (intrinsics.focal_length_px, intrinsics.cx_px, intrinsics.cy_px)
         self._J_C = np.empty((6, self.num_joints), order="F")  # feature_kinematics' scratch (column-major)
-        # The compiled kernels: imported by the model that uses them, not by every user of this module (the plant
-        # builders, the floor of benchmarks/bench.py, which runs no code of ours).
-        from drake_vsadmit.model import kernels  # noqa: PLC0415
-
-        self._all_finite, self._feature_kinematics = kernels.all_finite, kernels.feature_kinematics
 
     @classmethod
     def from_config(cls, config: Config, inertia_uncertainty: float | None = None) -> ArmModel:
@@ -367,7 +361,7 @@ class ArmModel:
         """
         x = np.concatenate((np.asarray(q, dtype=float), np.asarray(v, dtype=float)))
         # Drake aborts (SystemExit) on non-finite positions; raise an ordinary error that says what was wrong.
-        if not self._all_finite(x):
+        if not kernels.all_finite(x):
             n = self.num_joints
             raise RuntimeError(f"ArmModel: non-finite joint state q = {x[:n]}, v = {x[n:]}")
         s, Z = np.ascontiguousarray(s, dtype=float), np.ascontiguousarray(Z, dtype=float)
@@ -378,7 +372,7 @@ class ArmModel:
         kV = JacobianWrtVariable.kV
         J_WC = plant.CalcJacobianSpatialVelocity(ctx, kV, C, self._zero3, W, C)
         A = plant.CalcBiasSpatialAcceleration(ctx, kV, C, self._zero3, W, C).get_coeffs()
-        self._feature_kinematics(J_WC, x[n:], s, Z, A, *self._focal, self._J_C, J_s, s_dot, Jdot_s_v)
+        kernels.feature_kinematics(J_WC, x[n:], s, Z, A, *self._focal, self._J_C, J_s, s_dot, Jdot_s_v)
         return FeatureDynamics(
             M=self.mass_matrix(),
             Cv=plant.CalcBiasTerm(ctx),
