@@ -183,7 +183,7 @@ def test_install_without_a_compiler_runs_on_the_references(fresh_venv, tmp_path)
     assert not [n for n in names if n.endswith(".so")], names
     venv = _install(wheel, tmp_path / "venv")
     metrics, proc = _run_case(venv, tmp_path, "reference")
-    notice = [line for line in proc.stderr.splitlines() if "compiled kernels are not built" in line]
+    notice = [line for line in proc.stderr.splitlines() if "compiled kernels cannot be loaded" in line]
     assert len(notice) == 1 and "numpy references" in notice[0], proc.stderr
     compiled, _ = _run_case(fresh_venv, tmp_path, "compiled")
     timing = ("wall_time_s", "realtime_factor")  # how long the runs took, the one thing that may differ

@@ -37,14 +37,30 @@ static dgemm_t blas_dgemm;
 static dgemv_t blas_dgemv;
 static ddot_t blas_ddot;
 
-static void *cython_function(PyObject *capi, const char *name)
+/* The C function `name` of scipy.linalg.cython_blas, from its table of exported functions (what a Cython
+ * `cimport` reads), refused unless the capsule's name, its C signature, is `signature` (as cimport checks). */
+#define D "__pyx_t_5scipy_6linalg_11cython_blas_d"
+static const char *DGEMM_SIGNATURE = "void (char *, char *, int *, int *, int *, " D " *, " D " *, int *, " D
+                                     " *, int *, " D " *, " D " *, int *)";
+static const char *DGEMV_SIGNATURE =
+    "void (char *, int *, int *, " D " *, " D " *, int *, " D " *, int *, " D " *, " D " *, int *)";
+static const char *DDOT_SIGNATURE = D " (int *, " D " *, int *, " D " *, int *)";
+#undef D
+
+static void *cython_function(PyObject *capi, const char *name, const char *signature)
 {
     PyObject *capsule = PyDict_GetItemString(capi, name); /* borrowed */
     if (capsule == NULL) {
         PyErr_Format(PyExc_ImportError, "scipy.linalg.cython_blas has no %s", name);
         return NULL;
     }
-    return PyCapsule_GetPointer(capsule, PyCapsule_GetName(capsule));
+    const char *got = PyCapsule_GetName(capsule);
+    if (got == NULL || strcmp(got, signature) != 0) {
+        PyErr_Format(PyExc_ImportError, "scipy.linalg.cython_blas.%s has the signature %s, not %s", name,
+                     got ? got : "(none)", signature);
+        return NULL;
+    }
+    return PyCapsule_GetPointer(capsule, got);
 }
 
 static int import_blas(void)
@@ -54,14 +70,14 @@ static int import_blas(void)
     PyObject *capi = PyObject_GetAttrString(mod, "__pyx_capi__");
     Py_DECREF(mod);
     if (capi == NULL) return -1;
-    blas_dgemm = (dgemm_t)cython_function(capi, "dgemm");
-    blas_dgemv = (dgemv_t)cython_function(capi, "dgemv");
-    blas_ddot = (ddot_t)cython_function(capi, "ddot");
+    blas_dgemm = (dgemm_t)cython_function(capi, "dgemm", DGEMM_SIGNATURE);
+    blas_dgemv = blas_dgemm ? (dgemv_t)cython_function(capi, "dgemv", DGEMV_SIGNATURE) : NULL;
+    blas_ddot = blas_dgemv ? (ddot_t)cython_function(capi, "ddot", DDOT_SIGNATURE) : NULL;
     Py_DECREF(capi);
     return (blas_dgemm && blas_dgemv && blas_ddot) ? 0 : -1;
 }
 
-/* A matrix operand: data, shape, and layout 'C' (row-major) or 'F' (column-major), as numba types it. */
+/* A matrix operand: data, shape, and layout 'C' (row-major) or 'F' (column-major; contiguous both ways is 'C'). */
 typedef struct {
     double *d;
     int rows, cols;
@@ -74,7 +90,7 @@ static double ddot_(int n, const double *x, const double *y)
     return blas_ddot(&n, (double *)x, &inc, (double *)y, &inc);
 }
 
-/* numba's call_xxgemv: the matrix a (shape s0 x s1, layout lay) times v, transposed when do_trans. */
+/* dgemv on the matrix a (shape s0 x s1, layout lay) and v, transposed when do_trans (Fortran's column-major view). */
 static void gemv_(int do_trans, const double *a, char lay, int s0, int s1, const double *v, double *out)
 {
     int m, n, lda, inc = 1;
@@ -88,7 +104,7 @@ static void gemv_(int do_trans, const double *a, char lay, int s0, int s1, const
     blas_dgemv(&trans, &m, &n, &alpha, (double *)a, &lda, (double *)v, &inc, &beta, out, &inc);
 }
 
-/* np.dot(x, y, out) for matrices, out row-major (numba's dot_3_mm, with its vector special cases). */
+/* x @ y into out (row-major) for matrices: dgemm, or dgemv / ddot when a side is a single row or column. */
 static void dot_mm(Mat x, Mat y, double *out)
 {
     int m = x.rows, k = x.cols, n = y.cols;
@@ -107,14 +123,14 @@ static void dot_mm(Mat x, Mat y, double *out)
         gemv_(y.lay != 'C', y.d, y.lay, k, n, x.d, out);
         return;
     }
-    /* call_xxgemm: C = Y^T-order product, the operands transposed when their layout is not the output's */
+    /* row-major out = column-major out^T = y^T x^T: the operands transposed when their layout is not the output's */
     char transa = y.lay == 'C' ? 'n' : 't', transb = x.lay == 'C' ? 'n' : 't';
     int lda = y.lay == 'C' ? n : k, ldb = x.lay == 'C' ? k : m, ldc = n;
     double alpha = 1.0, beta = 0.0;
     blas_dgemm(&transa, &transb, &n, &m, &k, &alpha, y.d, &lda, x.d, &ldb, &beta, out, &ldc);
 }
 
-/* np.dot(matrix, vector) (numba's dot_3_vm, matrix * vector). */
+/* x @ v for a matrix x and a vector v: dgemv. */
 static void dot_mv(Mat x, const double *v, double *out)
 {
     if (x.cols == 0 || x.rows == 0) {
@@ -124,7 +140,7 @@ static void dot_mv(Mat x, const double *v, double *out)
     gemv_(x.lay == 'C', x.d, x.lay, x.rows, x.cols, v, out);
 }
 
-/* np.dot(vector, matrix) (numba's dot_3_vm, vector * matrix). */
+/* v @ y for a vector v and a matrix y: dgemv. */
 static void dot_vm(const double *v, Mat y, double *out)
 {
     if (y.rows == 0 || y.cols == 0) {
@@ -148,7 +164,7 @@ static Mat transposed(Mat a)
 /* Element (r, c) of a matrix in either layout. */
 #define AT(a, r, c) ((a).lay == 'C' ? (a).d[(size_t)(r) * (a).cols + (c)] : (a).d[(size_t)(c) * (a).rows + (r)])
 
-/* numpy's NaN-propagating maximum/minimum and sign of doubles (numba's lowering of np.maximum, ...). */
+/* np.maximum, np.minimum (NaN propagates) and np.sign of doubles. */
 static double np_maximum(double a, double b)
 {
     if (isnan(a) || isnan(b)) return isnan(a) ? a : b;

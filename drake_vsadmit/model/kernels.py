@@ -12,10 +12,12 @@ same signatures (outputs written into arrays the caller allocated once):
 
 Both perform the same floating-point operations in the same order, so a simulation gives the same numbers to the
 last bit on either (``tests/model/test_kernels.py`` checks each kernel, ``make test`` the regression runs on
-both); the compiled form is faster (docs/performance.md).  The environment variable ``DRAKE_VSADMIT_KERNELS``
-chooses: ``compiled`` (an error if the extension is not built), ``reference``, or unset / ``auto`` (compiled if
-built, else the references, said once per process on stderr).  The linear solves are numpy's own LAPACK gufuncs
-on either path (:func:`solve`, :func:`lstsq`), bitwise what ``np.linalg`` returns.
+both); the compiled form is faster (docs/performance.md).  Its products go through SciPy's BLAS, numpy's through
+numpy's own build: loading it checks that the two round alike here (:data:`BLAS_KERNELS`).  The environment
+variable ``DRAKE_VSADMIT_KERNELS`` chooses: ``compiled`` (an error if it is not built or cannot be loaded),
+``reference``, or unset / ``auto`` (compiled if it can be loaded, else the references, said once per process on
+stderr).  The linear solves are numpy's own LAPACK gufuncs on either path (:func:`solve`, :func:`lstsq`), bitwise
+what ``np.linalg`` returns.
 """
 
 from __future__ import annotations
@@ -45,17 +47,48 @@ _MODULES = {"compiled": "drake_vsadmit.model._kernels", "reference": "drake_vsad
 
 
 def implementation(name: str) -> ModuleType:
-    """The module of one implementation, ``compiled`` or ``reference`` (ConfigError if the compiled one is not
-    built), whatever the environment chooses: for tests and benchmarks that compare the two."""
+    """The module of one implementation, ``compiled`` or ``reference`` (ConfigError if the compiled one cannot be
+    loaded), whatever the environment chooses: for tests and benchmarks that compare the two."""
     if name != "compiled":
         return importlib.import_module(_MODULES[name])
     try:
-        return importlib.import_module(_MODULES[name])
+        return _load_compiled()
     except ImportError as e:
         raise ConfigError(
-            f"{KERNELS_ENV}=compiled, but the compiled kernels are not built ({e}); reinstall with a C compiler "
+            f"{KERNELS_ENV}=compiled, but the compiled kernels cannot be loaded ({e}); reinstall with a C compiler "
             f"(pip install .) or choose {KERNELS_ENV}=reference"
         ) from None
+
+
+#: The kernels whose products go through BLAS: checked against the references when the compiled form is loaded.
+BLAS_KERNELS = ("feature_kinematics", "sliding_mode_law", "computed_torque", "contact_force", "admittance_step")
+
+
+def disagreements(a: ModuleType, b: ModuleType, arguments: dict[str, tuple]) -> list[str]:
+    """The kernels of ``arguments`` (name -> arguments) whose results or outputs differ, to the bit, between the
+    implementations a and b (each run on its own copies of the arguments)."""
+    differ = []
+    for name, args in arguments.items():
+        runs = []
+        for impl in (a, b):
+            copies = tuple(x.copy(order="K") if isinstance(x, np.ndarray) else x for x in args)
+            runs.append((getattr(impl, name)(*copies), copies))
+        (ra, ca), (rb, cb) = runs
+        arrays = [(x, y) for x, y in zip(ca, cb, strict=True) if isinstance(x, np.ndarray)]
+        if not (ra == rb and all(np.array_equal(x, y, equal_nan=True) for x, y in arrays)):
+            differ.append(name)
+    return differ
+
+
+def _load_compiled() -> ModuleType:
+    """The compiled module, refused (ImportError) if its BLAS rounds differently from numpy's on this machine:
+    SciPy and NumPy ship separate OpenBLAS builds, and the bitwise promise needs them to agree."""
+    compiled, reference = importlib.import_module(_MODULES["compiled"]), implementation("reference")
+    examples = reference.example_arguments(np.random.default_rng(0))
+    differ = disagreements(compiled, reference, {name: examples[name] for name in BLAS_KERNELS})
+    if differ:
+        raise ImportError(f"its {', '.join(differ)} round differently from numpy's here (SciPy's and NumPy's BLAS)")
+    return compiled
 
 
 @functools.cache
@@ -66,10 +99,10 @@ def _choose() -> ModuleType:
         raise ConfigError(f"invalid {KERNELS_ENV}={choice!r}; allowed: {', '.join(CHOICES)}")
     if choice == "auto":
         try:
-            module = importlib.import_module(_MODULES["compiled"])
+            module = _load_compiled()
         except ImportError as e:
             print(
-                f"drake_vsadmit: the compiled kernels are not built ({e}); running on the numpy references (the "
+                f"drake_vsadmit: the compiled kernels cannot be loaded ({e}); running on the numpy references (the "
                 f"same results, slower). For the compiled form reinstall with a C compiler (pip install .); "
                 f"{KERNELS_ENV}=reference says this is meant.",
                 file=sys.stderr,

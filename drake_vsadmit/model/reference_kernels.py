@@ -9,6 +9,7 @@ and a simulation on either gives the same bits.  :mod:`drake_vsadmit.model.kerne
 from __future__ import annotations
 
 import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialAcceleration
 
 from drake_vsadmit.config import TrajectoryConfig
@@ -132,3 +133,53 @@ def saturate(tau, lo, hi, fraction, w, out) -> None:
 
 def saturation_loss(tau, lo, hi, out) -> None:
     out[:] = laws.saturate(tau, lo, hi) - tau
+
+
+# ----------------------------------------------------------------------------------------------------------
+
+
+def example_arguments(rng: np.random.Generator) -> dict[str, tuple]:
+    """Arguments of each kernel at the paper's sizes (N = 4 points, m = 8 features, n = 6 joints)."""
+    N, m, n = 4, 8, 6
+    f, cx, cy = 1000.0, 512.0, 512.0
+    p = np.column_stack((rng.uniform(-0.2, 0.2, (N, 2)), rng.uniform(0.3, 0.6, N)))
+    p_WA = np.column_stack((rng.uniform(-0.1, 0.1, (N, 2)), np.zeros(N)))
+    X_WC = RigidTransform(RollPitchYaw(np.pi, 0.0, 0.0), (0.0, 0.0, 0.5)).GetAsMatrix34()
+    R_WC = RollPitchYaw(np.pi, 0.0, 0.0).ToRotationMatrix().matrix() @ np.eye(3)
+    v3 = [rng.normal(size=3) for _ in range(5)]
+    vm = [rng.normal(size=m) for _ in range(9)]
+    s, Z = rng.uniform(400, 600, m), rng.uniform(0.3, 0.6, N)
+    J_s, J_tip = rng.normal(size=(m, n)), np.asfortranarray(rng.normal(size=(3, n)))
+    P = laws.SLIDING_LAYOUT.stack(**{name: rng.uniform(1, 20, m) for name in laws.SLIDING_LAYOUT.offsets})
+    G = laws.gain_constants(rng.uniform(1, 20, m), rng.uniform(1, 20, m), 1e-3)
+    T = laws.ADM_LAYOUT.stack(**{name: rng.uniform(-1, 1, m) for name in laws.ADM_LAYOUT.offsets})
+    tau, lo, hi = rng.normal(scale=10, size=n), np.full(n, -8.0), np.full(n, 8.0)
+    out_m = [np.empty(m) for _ in range(4)]
+    return {
+        "all_finite": (rng.normal(size=2 * n),),
+        "project_with_derivatives": (p, rng.normal(size=(N, 3)), rng.normal(size=(N, 3)), f, cx, cy,
+                                     *(np.empty(m) for _ in range(3))),
+        "interaction_matrix": (s, Z, f, cx, cy, np.empty((m, 6))),
+        "camera_measure": (X_WC, p_WA, f, cx, cy, 1024.0, 1024.0, np.empty(m), np.empty(N)),
+        "translating_camera_features": (R_WC, np.array([0.0, 0.0, 0.5]), v3[0], v3[1], p_WA, f, cx, cy,
+                                        np.empty(m), np.empty(m), np.empty(m), np.empty(N)),
+        "desired_tool_position": (4.2, laws.pack_path(TrajectoryConfig()), np.empty(3), np.empty(3), np.empty(3)),
+        "reference_features": (R_WC, v3[0], np.array([0.0, 0.0, 0.4]), v3[1], v3[2], np.array([0.0, 0.0, 1.0]),
+                               p_WA, 1e-3, 1e-2, 0.1, f, cx, cy, np.empty(3 * m + 3)),
+        "admittance_step": (rng.normal(size=(2, 2)), rng.normal(size=2), rng.normal(size=4), 10.0, 9.0, 0.02, 0.08,
+                            1e-3, np.empty(4)),
+        "feature_kinematics": (np.asfortranarray(rng.normal(size=(6, n))), rng.normal(size=n), s, Z,
+                               rng.normal(size=6), f, cx, cy, np.empty((6, n), order="F"), np.empty((m, n)),
+                               np.empty(m), np.empty(m)),
+        "sliding_mode_law": (*vm, J_s, rng.uniform(0, 5, m), P, laws.LAW_LEAKAGE, *out_m, np.empty((n, n)),
+                             np.empty(n)),
+        "computed_torque": (np.asfortranarray(rng.normal(size=(n, n))), *(rng.normal(size=n) for _ in range(3)),
+                            J_tip, np.array([0.0, 0.0, 1.0]), 4.0, np.empty(n)),
+        "update_gain": (vm[0], vm[1], laws.LAW_LEAKAGE, G, 1e-3, np.empty(m)),
+        "pvfc_vision": (*vm[:6], 20.0, 50.0, J_s, np.empty(m), np.empty(m), np.empty((n, n)), np.empty(n)),
+        "contact_force": (X_WC, v3[0], v3[1], v3[2], rng.normal(size=6), 0.3, np.array([0.0, 0.0, -9.81]),
+                          np.array([0.0, 0.0, 1.0]), np.empty(3)),
+        "adm_advance": (rng.normal(size=2 * m), tau, rng.normal(size=m * n), T, np.empty((3, m))),
+        "saturate": (tau, lo, hi, 0.01, rng.normal(size=n), np.empty(n)),
+        "saturation_loss": (tau, lo, hi, np.empty(n)),
+    }  # fmt: skip

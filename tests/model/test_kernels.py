@@ -502,10 +502,45 @@ def test_the_environment_chooses_the_implementation():
     assert len(notice) == 1 and "numpy references" in notice[0] and "C compiler" in notice[0], proc.stderr
     assert _python(_BLOCK_COMPILED + show, "reference").stderr == ""  # asked for: nothing to say
     # Asked for what cannot be had: one line naming the variable and what is allowed.
-    for choice, words in (("compiled", "not built"), ("fast", "allowed: auto, compiled, reference")):
+    for choice, words in (("compiled", "cannot be loaded"), ("fast", "allowed: auto, compiled, reference")):
         proc = _python(_BLOCK_COMPILED + show, choice)
         assert proc.returncode != 0
         assert f"{kernels.KERNELS_ENV}" in proc.stderr and words in proc.stderr, proc.stderr
+
+
+_WRONG_BLAS = (
+    "import ctypes, scipy.linalg.cython_blas as blas; new = ctypes.pythonapi.PyCapsule_New; "
+    "new.restype, new.argtypes = ctypes.py_object, [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_void_p]; "
+    "blas.__pyx_capi__ = dict(blas.__pyx_capi__, dgemm=new(1, b'void (double)', None)); "
+)
+
+
+@pytest.mark.skipif(COMPILED is None, reason="the compiled kernels are not built")
+def test_a_blas_of_another_signature_is_refused():
+    """The compiled kernels check the C signatures of the BLAS functions they take, as a Cython cimport would."""
+    show = "from drake_vsadmit.model import kernels; print(kernels.backend())"
+    proc = _python(_WRONG_BLAS + show, None)
+    assert proc.stdout.split() == ["reference"], proc.stderr
+    assert "dgemm has the signature void (double)" in proc.stderr
+    assert "cannot be loaded" in _python(_WRONG_BLAS + show, "compiled").stderr
+
+
+_OTHER_ROUNDING = (
+    "import numpy as np, drake_vsadmit.model.reference_kernels as ref; torque = ref.computed_torque; "
+    "ref.computed_torque = lambda *a: (torque(*a), a[-1].__setitem__(0, np.nextafter(a[-1][0], np.inf)))[0]; "
+)
+
+
+@pytest.mark.skipif(COMPILED is None, reason="the compiled kernels are not built")
+def test_compiled_kernels_that_round_otherwise_than_numpy_are_refused():
+    """Loading the compiled form checks its BLAS kernels against the references (a numpy whose BLAS rounds one
+    product differently, simulated by a reference one ulp off)."""
+    show = "from drake_vsadmit.model import kernels; print(kernels.backend())"
+    proc = _python(_OTHER_ROUNDING + show, None)
+    assert proc.stdout.split() == ["reference"], proc.stderr
+    assert "computed_torque round differently" in proc.stderr
+    assert proc.stderr.count("\n") == 1
+    assert "cannot be loaded" in _python(_OTHER_ROUNDING + show, "compiled").stderr
 
 
 _RUN = (
@@ -531,7 +566,7 @@ def test_a_run_is_the_same_to_the_last_bit_on_both_implementations(tmp_path):
         np.testing.assert_array_equal(value, runs["reference"][key], err_msg=key)
 
 
-def test_a_run_does_not_load_numba():
+def test_a_run_loads_no_jit_compiler():
     """The kernels are C or numpy: a simulation loads no LLVM runtime (about 150 MB per process)."""
     code = (
         "import sys; from drake_vsadmit.config import Config; "
