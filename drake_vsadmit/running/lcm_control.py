@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -109,12 +109,18 @@ class ControlTicks:
     compute_s: list[float]
     lost_before: list[int]
     late: list[bool]
+    #: Where the compute time goes [s]: taking the messages, the tick's events (AdvanceTo and
+    #: AdvancePendingEvents: the blocks' updates and the log), encoding and publishing the command.
+    take_s: list[float] = field(default_factory=list)
+    events_s: list[float] = field(default_factory=list)
+    publish_s: list[float] = field(default_factory=list)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {"k": np.array(self.k, dtype=np.int64), "status_wall_s": np.array(self.status_wall_s),
                 "command_wall_s": np.array(self.command_wall_s), "compute_s": np.array(self.compute_s),
                 "lost_before": np.array(self.lost_before, dtype=np.int64),
-                "late": np.array(self.late)}  # fmt: skip
+                "late": np.array(self.late), "take_s": np.array(self.take_s),
+                "events_s": np.array(self.events_s), "publish_s": np.array(self.publish_s)}  # fmt: skip
 
 
 def _publish_command(proc: ControlProcess) -> None:
@@ -131,8 +137,17 @@ def _start(proc: ControlProcess, timeout_s: float) -> None:
         raise PeerGoneError(f"no status from the cell within {timeout_s:g} s of starting")
     context = proc.simulator.get_mutable_context()
     take_new_messages(proc.adaptors.subscribers, context)
+    # A controller started while the cell runs (a restart) starts at the cell's time, its states from what it
+    # measures there (the start-up torque from q, v; the admittance model, the ADM and the gains at their
+    # initial values); one started beside a new cell gets the hello, stamped -T, and starts at 0.
+    t_cell = max(proc.statuses.newest_s, 0.0)
+    context.SetTime(proc.config.control.period_s * round(t_cell / proc.config.control.period_s))
     proc.simulator.Initialize()
     _publish_command(proc)
+
+
+def context_time(proc: ControlProcess) -> float:
+    return proc.simulator.get_context().get_time()
 
 
 def run_control_loop(proc: ControlProcess, duration_s: float, ticks: ControlTicks | None = None) -> ControlTicks:
@@ -144,7 +159,8 @@ def run_control_loop(proc: ControlProcess, duration_s: float, ticks: ControlTick
     N = int(round(duration_s / T))
     _start(proc, c.lcm.start_timeout_s)
     ticks = ControlTicks([], [], [], [], [], []) if ticks is None else ticks
-    last_k = -1
+    # The last tick answered: none yet (-1), or, after a restart, the one before the cell's time.
+    last_k = round(context_time(proc) / T) - 1
     context = proc.simulator.get_mutable_context()
     while last_k < N:
         newer = (last_k + 0.5) * T  # a status of a later tick than the last answered (stamps are whole µs)
@@ -157,11 +173,13 @@ def run_control_loop(proc: ControlProcess, duration_s: float, ticks: ControlTick
         started = time.perf_counter()
         k = int(round(proc.statuses.newest_s / T))
         take_new_messages(proc.adaptors.subscribers, context)
+        taken = time.perf_counter()
         if last_k >= 0 and k > last_k + 1:  # statuses never came: those ticks are not computed, the clock jumps
             context.SetTime(k * T)
             proc.simulator.Initialize(InitializeParams(suppress_initialization_events=True))
         proc.simulator.AdvanceTo(k * T)
         proc.simulator.AdvancePendingEvents()
+        stepped = time.perf_counter()
         _publish_command(proc)
         done = time.perf_counter()
         # Late: the next tick's status was already waiting when the command went out.
@@ -171,6 +189,9 @@ def run_control_loop(proc: ControlProcess, duration_s: float, ticks: ControlTick
         ticks.status_wall_s.append(status_wall)
         ticks.command_wall_s.append(done)
         ticks.compute_s.append(done - started)
+        ticks.take_s.append(taken - started)
+        ticks.events_s.append(stepped - taken)
+        ticks.publish_s.append(done - stepped)
         ticks.lost_before.append(k - last_k - 1)
         last_k = k
     flush(proc.lcm, proc.statuses, proc.links)
@@ -210,6 +231,9 @@ def realtime_summary(ticks: ControlTicks) -> dict[str, object]:
         "latency_us_max": float(latency_us.max()) if len(latency_us) else math.nan,
         "late_tick_fraction": late / len(ticks.k) if ticks.k else math.nan,
         "lost_statuses": int(sum(ticks.lost_before)),
+        "take_us_p50": pct(1e6 * np.array(ticks.take_s), 50),
+        "events_us_p50": pct(1e6 * np.array(ticks.events_s), 50),
+        "publish_us_p50": pct(1e6 * np.array(ticks.publish_s), 50),
         "longest_gap_ms": 1e3 * float(gaps.max()),
         "load_average_1min": os.getloadavg()[0],
     }

@@ -204,3 +204,34 @@ def test_lost_statuses_and_late_commands_are_counted_and_survived(tmp_path):
     assert age_ms[answered].min() >= 1.0 - 1e-6 and np.median(age_ms[answered]) >= 2.0 - 1e-6
     held = ticks["holding"][1:] > 0.5  # row k: the latch of t_k-1, like the age
     assert np.all(age_ms[held] > 50.0) and held.mean() < 0.05  # the watchdog held exactly where it had to
+
+
+def test_a_restarted_controller_takes_over_without_a_force_spike(tmp_path):
+    """Stretched real time.  The controller is killed at 1.0 s (the driver holds from about 1.05 s) and a new one
+    started at about 1.1 s: it waits for a status, starts at the cell's time with its states from what it
+    measures (the start-up torque from q and v, the admittance model, the ADM and the gains at their initial
+    values), and takes over: the hold ends, and the contact force stays below 2 F_d.  Predicted: during the hold
+    the force falls towards 0; the new controller's force law then brings it back to F_d from there, as at the
+    start of contact, with no spike."""
+    url = bus_url()
+    listener = StatusListener(url)
+    # 4 s: the cell still runs (2.9 s of its time, 29 s of wall) while the new process imports and builds.
+    common = ["--duration", "4.0", "--lcm-url", url, *EARLY_CONTACT, *STRETCHED]
+    cell = vsadmit("cell", *common, "--out", str(tmp_path / "cell"))
+    first = vsadmit("control", *common, "--out", str(tmp_path / "control_1"))
+    assert listener.wait_for(1.0, timeout_s=240), "the cell did not reach t = 1.0 s"
+    first.send_signal(signal.SIGKILL)
+    first.wait()
+    assert listener.wait_for(1.1, timeout_s=120)
+    second = vsadmit("control", *common, "--out", str(tmp_path / "control_2"))
+    (rc_second, err_second), (rc_cell, err_cell) = finish(second), finish(cell)
+    assert (rc_cell, rc_second) == (0, 0), err_cell + err_second
+    ts = load_timeseries(tmp_path / "cell")
+    holding = np.load(tmp_path / "cell" / "lcm_ticks.npz")["holding"] > 0.5
+    t_restart = load_timeseries(tmp_path / "control_2")["t"][0]
+    assert t_restart >= 1.1 - 1e-9
+    assert holding[(ts["t"] > 1.0) & (ts["t"] < t_restart)].any(), "no hold between the kill and the restart"
+    assert not holding[ts["t"] > t_restart + 0.01].any(), "the new controller did not take over"
+    assert ts["t"][-1] - t_restart > 0.5  # it held the contact for a while
+    F_d = ts["F_d"].max()
+    assert ts["F_n"][ts["t"] >= 1.0].max() < 2.0 * F_d
