@@ -6,5 +6,5 @@ controllers: [ltasmc, asmc, pvfc]
 duration_s: 20.0
 seeds: 1
 grid:
-  surface.friction: [0.0, 0.1, 0.3, 0.5]
+  surface.friction: [0.5, 0.1, 0.3, 0.0]
   control.friction_compensation: [measured_wrench, observer]

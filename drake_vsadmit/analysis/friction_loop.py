@@ -27,6 +27,7 @@ from drake_vsadmit.model.friction_loop import (
     friction_loop_gain,
     pvfc_friction_polynomials,
     tip_compliance,
+    tip_displacement_from_moment,
 )
 from drake_vsadmit.model.robot import ArmModel
 
@@ -63,6 +64,9 @@ class FrictionLoop:
     rms_lag_per_mu_m: float
     #: The predicted rms normal-force error per unit μ below μ* [N] (:func:`force_error_rms_per_mu`).
     rms_force_error_per_mu_N: float
+    #: What the friction's moment about the tip leaves when the force is cancelled at the tip (measured_wrench):
+    #: the contact point half the penetration above the tip, rms tangential tip displacement per unit μ [m].
+    rms_moment_lag_per_mu_m: float
 
 
 def circle_poses(config: Config, model: ArmModel, samples: int = 24) -> tuple[list[np.ndarray], np.ndarray]:
@@ -97,17 +101,22 @@ def friction_loop(config: Config, controller: str, samples: int = 24) -> Frictio
     qs, c_hats = circle_poses(config, model, samples)
     n_W = np.array([0.0, 0.0, 1.0])
     kappa = pd_stiffness_per_s2(config, controller)
-    Cs = []
-    for q in qs:
-        _, J_tip = model.tip_kinematics(q, np.zeros(len(q)))
-        Cs.append(tip_compliance(model.mass_matrix(), J_tip, kappa))
     K_e = config.surface.stiffness_N_per_m
+    F_d = config.trajectory.force_N
+    r_contact = 0.5 * F_d / K_e * n_W  # Drake's point contact: midway through the penetration
+    Cs, moment_lag = [], []
+    for q, c_hat in zip(qs, c_hats, strict=True):
+        _, J_tip = model.tip_kinematics(q, np.zeros(len(q)))
+        M = model.mass_matrix()
+        Cs.append(tip_compliance(M, J_tip, kappa))
+        J_w = model.tool_jacobian()[3:]
+        d = tip_displacement_from_moment(M, J_tip, J_w, np.cross(r_contact, -F_d * c_hat), kappa)
+        moment_lag.append(np.linalg.norm(d - (n_W @ d) * n_W))
     coupling = np.array([n_W @ C @ c for C, c in zip(Cs, c_hats, strict=True)])
     lag = np.array([friction_lag(C, n_W, c, 1.0, 1.0) for C, c in zip(Cs, c_hats, strict=True)])
     p0, p1 = force_loop_polynomials(config, controller)
     g_star = critical_loop_gain(p0, p1)
     gain_per_mu = max(friction_loop_gain(C, n_W, c, 1.0, K_e) for C, c in zip(Cs, c_hats, strict=True))
-    F_d = config.trajectory.force_N
     ac = float(np.sqrt(np.mean((coupling - coupling.mean()) ** 2)))
     return FrictionLoop(
         controller=controller,
@@ -123,6 +132,7 @@ def friction_loop(config: Config, controller: str, samples: int = 24) -> Frictio
         rms_force_error_per_mu_N=force_error_rms_per_mu(
             p0, p1, config.trajectory.circle_rate_rad_per_s, F_d, K_e, ac
         ),
+        rms_moment_lag_per_mu_m=float(np.sqrt(np.mean(np.square(moment_lag)))),
     )
 
 
@@ -146,13 +156,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     config = load_config(case_path(args.case))
     print("controller | kappa [1/s^2] | along path [mm/N] | max n.C.c [mm/N] | rms n.C.c [mm/N] | "
-          "K_e max n.C.c | mu (g = 1) | g* | mu* | rms lag per mu [mm] | rms force error per mu [N]")  # fmt: skip
+          "K_e max n.C.c | mu (g = 1) | g* | mu* | rms lag per mu [mm] | rms force error per mu [N] | "
+          "moment lag per mu [mm]")  # fmt: skip
     for name in ("ltasmc", "asmc", "pvfc"):
         r = friction_loop(replace(config, controller=name), name)
         print(f"{name} | {r.stiffness_per_s2:g} | {1e3 * r.tangential_compliance_m_per_N:.3g} | "
               f"{1e3 * r.max_coupling_m_per_N:.3g} | {1e3 * r.rms_coupling_m_per_N:.3g} | {r.max_gain_per_mu:.3g} | "
               f"{r.critical_mu_static:.3g} | {r.critical_gain:.3g} | {r.critical_mu:.3g} | "
-              f"{1e3 * r.rms_lag_per_mu_m:.3g} | {r.rms_force_error_per_mu_N:.3g}")  # fmt: skip
+              f"{1e3 * r.rms_lag_per_mu_m:.3g} | {r.rms_force_error_per_mu_N:.3g} | "
+              f"{1e3 * r.rms_moment_lag_per_mu_m:.3g}")  # fmt: skip
     return 0
 
 

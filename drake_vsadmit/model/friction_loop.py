@@ -113,3 +113,12 @@ def force_error_rms_per_mu(
     F_d to F_n with the transfer P1 / P0 (the same polynomials as the boundary): F_d K_e c_rms |P1 / P0|(jω)."""
     s = 1j * omega_rad_per_s
     return float(F_d * K_e_N_per_m * coupling_rms_m_per_N * abs(np.polyval(p1, s) / np.polyval(p0, s)))
+
+
+def tip_displacement_from_moment(
+    M_hat: np.ndarray, J_tip: np.ndarray, J_w: np.ndarray, moment_W: np.ndarray, stiffness_per_s2: float
+) -> np.ndarray:
+    """δp = J_tip M̂⁻¹ J_ωᵀ m / κ [m]: the tip displacement a moment m [N m, world] on the tool causes against the
+    PD (J_ω the tool's 3 x n angular-velocity Jacobian): what a force cancelled at the tip but acting elsewhere
+    leaves, m = r x f for a contact point r from the tip."""
+    return J_tip @ np.linalg.solve(M_hat, J_w.T @ moment_W) / stiffness_per_s2

@@ -8,7 +8,8 @@ whose every number is computed from the runs.  The questions:
 1. camera rate x latency: where each controller stops converging or exceeds 0.5 N of force error, and the
    steady tangential error against the kinematic lag the delay alone predicts;
 2. surface stiffness 1e3, 1e4, 1e5 N/m with the admittance tuned for 1e4;
-3. Coulomb friction during the circle;
+3. Coulomb friction during the circle: where the paper's law loses the force against the friction loop's
+   prediction, and the remedies of ``control.friction_compensation`` (:mod:`drake_vsadmit.reports.friction_study`);
 4. torque limits with and without the auxiliary dynamic model;
 5. pixel and force noise x0, x1, x4, x16;
 and real pixels against the analytic camera (the rendered camera, 30 Hz and 1 kHz), and how the sweep scales
@@ -33,6 +34,7 @@ from drake_vsadmit.analysis.statistics import Summary, summarize
 from drake_vsadmit.config import CONTROLLERS, load_config
 from drake_vsadmit.files.atomic import write_atomic, write_json_atomic, write_text_atomic
 from drake_vsadmit.files.markdown import md_cell
+from drake_vsadmit.reports import friction_study
 from drake_vsadmit.running.sweep import load_spec, load_summary, make_executor, parse_spec, run_sweep
 
 #: A run "works" (study 1) when it completes, converges to 1 mm in the approach and keeps the force error below this.
@@ -266,28 +268,6 @@ def analyze_stiffness(data: dict[str, Rows], fig_dir: Path) -> str:
     )
 
 
-def analyze_friction(data: dict[str, Rows], fig_dir: Path) -> str:
-    rows = data["friction"]
-    field = "surface.friction"
-    values = sorted({_num(r[field]) for r in rows})
-    labels = [f"μ = {v:g}" for v in values]
-    metrics = ("rms_tangential_error_m", "rms_force_error_N", "rms_tangential_force_N", "max_abs_torque_Nm",
-               "torque_total_variation_Nm_per_s")
-    table = _table(rows, field, values, labels, metrics)
-    fig = _lines_figure(rows, field, values, labels, metrics[:3], fig_dir / "friction.png", "Coulomb friction",
-                        (True, True, False))
-    worst = values[-1]
-    best_c, best_v = _best(rows, field, worst, "rms_tangential_error_m")
-    force = {c: _summary(_select(rows, controller=c, **{field: worst}), "rms_tangential_force_N").mean
-             for c in CONTROLLERS if any(r["controller"] == c for r in rows)}
-    return (
-        f"At μ = {worst:g} the tool feels a tangential force of "
-        + ", ".join(f"{_label(c)} {f:.2f} N" for c, f in force.items())
-        + f" (rms over the steady window, μ F_n with F_n ≈ 10 N); the smallest rms tangential error there is "
-        f"{_label(best_c)}'s, {best_v:.2g} m.\n\n" + table + "\n" + _figure_ref(fig, fig_dir.parent, "friction")
-    )
-
-
 def analyze_torque(data: dict[str, Rows], fig_dir: Path) -> str:
     rows = data["torque_limit"]
     for r in rows:  # one number per run for the limit: the first joint's (all joints have the same limit)
@@ -371,7 +351,10 @@ STUDIES: tuple[Study, ...] = (
     Study("camera", "1. Camera rate × latency", ("camera_rate_latency_case1", "camera_rate_latency_case3"),
           analyze_camera),
     Study("stiffness", "2. Surface stiffness against the model's", ("stiffness",), analyze_stiffness),
-    Study("friction", "3. Friction while polishing", ("friction",), analyze_friction),
+    Study("friction", "3. Friction while polishing", (friction_study.FINE, friction_study.CASE1),
+          friction_study.analyze_friction),
+    Study("friction_case3", "3b. Friction with Case 3's noise and saturation", (friction_study.CASE3,),
+          friction_study.analyze_friction_case3),
     Study("torque_limit", "4. Torque limits, with and without the ADM", ("torque_limit",), analyze_torque),
     Study("noise", "5. Noise ×0, ×1, ×4, ×16", ("noise",), analyze_noise),
     Study("pixels", "Real pixels: the rendered camera against the analytic one",

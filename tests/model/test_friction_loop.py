@@ -73,3 +73,28 @@ def test_force_error_transfer_vanishes_at_dc_and_scales_with_coupling():
     assert force_error_rms_per_mu(p0, p1, 0.5, 10.0, 1e4, 6e-3) == pytest.approx(2 * one)
     with pytest.raises(ValueError, match="unstable without friction"):
         critical_loop_gain(np.array([1.0, -1.0]), np.array([0.0, 1.0]))
+
+
+def test_a_force_off_the_tip_is_the_tip_force_plus_its_moment():
+    """Drake's Jacobian of a point r from the tip: J_r^T f = J_tip^T f + J_w^T (r x f), so a force cancelled at the
+    tip leaves exactly tip_displacement_from_moment(r x f)."""
+    from pydrake.multibody.tree import JacobianWrtVariable  # noqa: PLC0415
+
+    from drake_vsadmit.config import Config  # noqa: PLC0415
+    from drake_vsadmit.model.friction_loop import tip_displacement_from_moment  # noqa: PLC0415
+    from drake_vsadmit.model.robot import ArmModel  # noqa: PLC0415
+
+    model = ArmModel.from_config(Config())
+    q = np.array(Config().robot.q0_rad) + 0.1
+    _, J_tip = model.tip_kinematics(q, np.zeros(6))
+    J_w = model.tool_jacobian()[3:]
+    M = model.mass_matrix()
+    r_W, f_W = np.array([0.0, 0.0, 5e-4]), np.array([-4.0, 3.0, 10.0])
+    frame, W = model.contact_frame, model.plant.world_frame()
+    R_WF = frame.CalcPoseInWorld(model.context).rotation().matrix()
+    J_r = model.plant.CalcJacobianTranslationalVelocity(
+        model.context, JacobianWrtVariable.kV, frame, R_WF.T @ r_W, W, W
+    )
+    through_r = J_tip @ np.linalg.solve(50.0 * M, J_r.T @ f_W)
+    split = tip_compliance(M, J_tip, 50.0) @ f_W + tip_displacement_from_moment(M, J_tip, J_w, np.cross(r_W, f_W), 50.0)
+    np.testing.assert_allclose(split, through_r, rtol=1e-9, atol=1e-15)

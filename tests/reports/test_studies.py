@@ -30,6 +30,8 @@ def _model_metrics(run, config) -> dict[str, float]:
         rms_force_error_N=0.1 * scale * (0.01 + 10.0 * cam.latency_s) + config.surface.friction,
         rms_tangential_error_m=lag,
         rms_tangential_force_N=10.0 * config.surface.friction,
+        # the paper's law loses contact from mu = 0.2 on; a remedy never does
+        contact_lost_s=1.0 if c.friction_compensation == "none" and config.surface.friction >= 0.2 else 0.0,
     )
     return metrics
 
@@ -90,9 +92,17 @@ def test_study_1_compares_the_tangential_error_with_the_kinematic_lag(doc):
     assert "1.00–1.00" in sentence
 
 
-def test_friction_study_reports_the_tangential_force(doc):
+def test_friction_study_says_where_each_controller_and_remedy_loses_regulation(doc):
+    """The synthetic paper's law loses contact from μ = 0.2 (kept at 0.15); the remedies keep it to 0.5."""
     text, _ = doc
-    assert "At μ = 0.5 the tool feels a tangential force of LTASMC 5.00 N" in text
+    section = text[text.index("## 3. Friction"): text.index("## 3b.")]
+    ltasmc = section[section.index("- LTASMC:"):].splitlines()[0]
+    assert "`none` lost at μ = 0.2 (kept at 0.15) (predicted μ* = 0.145)" in ltasmc
+    assert "`measured_wrench` kept up to μ = 0.5" in ltasmc and "`observer` kept up to μ = 0.5" in ltasmc
+    # the goal verdict follows the numbers: 0.0375 mm is within 0.1 mm, 0.501 N of force error is not within 0.02 N
+    assert "LTASMC 0.038 mm and 0.501 N, contact kept" in section and "goal not met" in section
+    case3 = text[text.index("## 3b."):]
+    assert "`none` lost at μ = 0.3 (kept at 0.1)" in case3  # Case 3's grid has no 0.15 or 0.2
 
 
 def test_the_lag_prediction_is_latency_plus_half_a_frame_plus_a_tick():
