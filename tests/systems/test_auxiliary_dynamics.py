@@ -220,3 +220,27 @@ def test_outputs_follow_input_changes_without_an_update():
 def test_bad_parameters_raise(h1, h2, n, period):
     with pytest.raises(ValueError):
         AuxiliaryDynamics(h1=np.array(h1), h2=np.array(h2), num_joints=n, period_s=period)
+
+
+def test_adm_terms_cancel_when_its_rates_are_the_feature_loops_poles():
+    """v's ξ terms are (λ + φ - h₁ - h₂) ξ̇′₁ + (λφ - h₁h₂) ξ′₁ (with ξ′₂ = ξ̇′₁ + h₁ ξ′₁, eq. 24, and k = 0): with
+    h₁ + h₂ = λ + φ and h₁h₂ = λφ (h₁ = 5, h₂ = 10 for the paper's λ = 5, φ = 10) the ADM changes nothing; with
+    the paper's h₁ = 13, h₂ = 50 it adds a PD on the saturation error of gains 48 /s and 600 /s²."""
+    from drake_vsadmit.model.laws import feature_acceleration_command, sliding_variable  # noqa: PLC0415
+
+    rng = np.random.default_rng(4)
+    m = 8
+    e, e_dot, s_r_ddot = rng.normal(size=m), rng.normal(size=m), rng.normal(size=m)
+    xi1, xi1_dot = rng.normal(size=m), rng.normal(size=m)
+    lam, phi, k = np.full(m, 5.0), np.full(m, 10.0), np.zeros(m)
+
+    def v(h1, h2, with_xi):
+        x1, x1d = (xi1, xi1_dot) if with_xi else (np.zeros(m), np.zeros(m))
+        x2 = x1d + h1 * x1
+        _, e_c_dot, r = sliding_variable(e, e_dot, x1, x1d, lam)
+        return feature_acceleration_command(s_r_ddot, x1d, x2, e_c_dot, r, k, lam, phi, h1, h2)
+
+    h1, h2 = np.full(m, 5.0), np.full(m, 10.0)
+    np.testing.assert_allclose(v(h1, h2, True), v(h1, h2, False), rtol=1e-12, atol=1e-12)
+    h1, h2 = np.full(m, 13.0), np.full(m, 50.0)
+    np.testing.assert_allclose(v(h1, h2, True) - v(h1, h2, False), -48.0 * xi1_dot - 600.0 * xi1, rtol=1e-12)
