@@ -27,14 +27,15 @@ from drake_vsadmit.config.reference import AdmittanceConfig, TrajectoryConfig
 #: The most control ticks one run logs: each is a row of about 1.1 kB of signals (drake_vsadmit.running.signals),
 #: held twice while the run is collected, so 10**6 rows (1000 s at 1 kHz) is about 2 GB.
 MAX_LOGGED_TICKS = 10**6
-#: The most samples any periodic block (camera, force sensor, admittance) takes in one run: each is a Python
-#: event, about 10 µs, so 10**7 is minutes of events beyond the simulation itself.
-MAX_SAMPLES_PER_RUN = 10**7
+#: The most samples any periodic block (camera, force sensor, admittance, controller) takes in one run: as many
+#: as the longest run logs control ticks (each sample is a Python event of tens of µs).
+MAX_SAMPLES_PER_RUN = MAX_LOGGED_TICKS
 #: The most integrator steps a run may be made to take (simulation.duration_s / simulator.max_step_size): each
 #: costs tens of µs, so 10**7 is minutes.
 MAX_INTEGRATOR_STEPS = 10**7
-#: The longest wall time simulator.target_realtime_rate may pace a run to (duration_s / rate) [s]: one day.
-MAX_PACED_WALL_TIME_S = 86400.0
+#: The slowest pace simulator.target_realtime_rate may ask for (besides 0, as fast as possible): a hundredth of
+#: real time is the slowest motion anyone watches.
+MIN_REALTIME_RATE = 0.01
 #: The most camera frames in flight (camera.latency_s / camera.sample_period_s): the latency ring holds one row
 #: of about 20 numbers per frame in the discrete state, copied with every context, so 10**5 is about 16 MB a copy.
 MAX_FRAMES_IN_FLIGHT = 10**5
@@ -169,11 +170,10 @@ class Config:
         )
         rate = sim.target_realtime_rate
         require(
-            rate == 0 or duration / rate <= MAX_PACED_WALL_TIME_S,
+            rate == 0 or rate >= MIN_REALTIME_RATE,
             "simulation.simulator.target_realtime_rate",
             rate,
-            f"0 (as fast as possible) or a pace of at most {MAX_PACED_WALL_TIME_S:g} s of wall time for the run "
-            f"(a rate >= {duration / MAX_PACED_WALL_TIME_S:.3g})",
+            f"0 (as fast as possible) or a pace >= {MIN_REALTIME_RATE:g} of real time",
         )
         latency = self.camera.latency_s
         require(

@@ -19,6 +19,8 @@ CASES_DIR = resources.cases_dir()
 def case_path(case: str | int) -> Path:
     """Path of a shipped case file: ``1`` or ``"case1"`` -> ``cases/case1.yaml``; other strings are paths."""
     name = str(case)
+    if not name.strip():
+        raise ConfigError(f"invalid --case {name!r}: allowed: a case number (1, 2, 3), a case name or a YAML path")
     if name.isdigit():
         name = f"case{name}"
     try:

@@ -12,6 +12,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import KW_ONLY, dataclass
 from typing import ClassVar
 
+from drake_vsadmit.analysis.metrics import NOT_COVERED_KEY
 from drake_vsadmit.analysis.statistics import Summary, summarize
 from drake_vsadmit.config import CONTROLLERS
 from drake_vsadmit.reports.published import paper_number, paper_values
@@ -360,12 +361,36 @@ def combine(claim: Claim, results: Mapping[str, str]) -> str:
     return claim.otherwise.format(**results)
 
 
+def not_simulated(claim: Claim, data: RunData) -> tuple[str, str]:
+    """Why the claim cannot be judged on ``data``, as (a run that does not cover the window of a check's metric,
+    a run a check reads that is missing or failed); empty strings if it can.  Not covered is what
+    ``metrics.json["not_covered"]`` records (e.g. a run of 0.5 s and a metric of the steady window 10-20 s): such
+    a metric is NaN like a time that never converged, and only this record tells the two apart."""
+    missing = ""
+    for check in claim.checks:
+        for group, controller in check.runs():
+            runs = data.groups.get((group, controller), [])
+            if not runs:
+                missing = missing or f"no finished run of {group} / {controller}"
+            for metrics in runs:
+                reason = (metrics.get(NOT_COVERED_KEY) or {}).get(check.metric)
+                if reason:
+                    return f"{check.metric} of {group} / {controller}: {reason}", missing
+    return "", missing
+
+
 def evaluate(claim: Claim, data: RunData) -> Verdict:
-    """The verdict on one claim, with our numbers as evidence; "not evaluated" when a number the evidence
-    shows is missing (a run the claim needs is missing, failed, or is too short for the metric)."""
+    """The verdict on one claim, with our numbers as evidence; "not evaluated" when a run the claim needs is
+    missing, failed, or does not cover the window of its metric (:func:`not_simulated`), or when a number the
+    evidence shows is missing."""
     results = {check.key: check.verdict(data, claim.paper_values) for check in claim.checks}
     verdict = combine(claim, results)
     evidence = "; ".join(part.render(data) for part in claim.evidence)
-    if "n/a" in evidence:
+    uncovered, missing = not_simulated(claim, data)
+    if uncovered:
+        verdict = f"not evaluated ({uncovered})"
+    elif "n/a" in evidence:
         verdict = f"not evaluated (missing data: {evidence.count('n/a')} value(s) n/a)"
+    elif missing:
+        verdict = f"not evaluated ({missing})"
     return Verdict(claim.statement, claim.where, verdict, evidence, claim.id)

@@ -1,6 +1,8 @@
 """The whole configuration: the paper's defaults, and Config.validate refusing a bad field of any section with
 one line naming it, with the counts (joints, features) that one section takes from another."""
 
+import re
+
 import pytest
 
 from drake_vsadmit.config import N_FEATURES, Config, ConfigError, load_config
@@ -140,8 +142,8 @@ def test_top_level_fields_are_refused_in_one_line(field, value, message):
         ({"simulation.duration_s": 1e5}, "simulation.duration_s / control.period_s = 100000000.0; allowed: at most "
          "1,000,000 logged control ticks"),
         ({"control.period_s": 1e-9}, "simulation.duration_s / control.period_s = 20000000000.0"),
-        ({"camera.sample_period_s": 1e-9}, "camera.sample_period_s = 1e-09; allowed: at most 10,000,000 samples"),
-        ({"force_sensor.sample_period_s": 1e-7}, "a period >= 2e-06 s"),  # 20 s / 1e7
+        ({"camera.sample_period_s": 1e-9}, "camera.sample_period_s = 1e-09; allowed: at most 1,000,000 samples"),
+        ({"force_sensor.sample_period_s": 1e-7}, "a period >= 2e-05 s"),  # 20 s / 1e6
         ({"admittance.sample_period_s": 1e-9}, "admittance.sample_period_s = 1e-09"),
     ],
 )
@@ -165,11 +167,12 @@ def test_the_size_limits_leave_the_studies_and_long_runs_alone():
     ("changes", "message"),
     [
         ({"simulation.simulator.max_step_size": 1e-12}, "max_step_size = 1e-12; allowed: at most 10,000,000 steps"),
-        ({"simulation.simulator.target_realtime_rate": 1e-6}, "target_realtime_rate = 1e-06; allowed: 0 (as fast"),
+        ({"simulation.simulator.target_realtime_rate": 1e-6},
+         "rate = 1e-06; allowed: 0 (as fast as possible) or a pace >= 0.01"),
     ],
 )
 def test_a_simulator_that_would_run_for_days_is_refused(changes, message):
     from drake_vsadmit.config import replace  # noqa: PLC0415
 
-    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+    with pytest.raises(ConfigError, match=re.escape(message)):
         replace(Config(), **changes)

@@ -77,3 +77,19 @@ def test_evidence_takes_the_force_gains_and_command_from_the_configuration():
     changed = {v.claim_id: v for v in verdicts([], configs)}
     assert "(1 + k_p)/k_j = 5.50 s" in changed["case1_rho1.force_time"].evidence
     assert "(|F − F_d| < 1 N)" in changed["case1.force_time"].evidence
+
+
+def test_a_run_too_short_for_the_windows_leaves_the_claims_not_evaluated():
+    """`vsadmit paper --duration 0.5`: every claim whose metrics need a window the runs did not reach is "not
+    evaluated", not "does not hold"."""
+    from drake_vsadmit.analysis.metrics import uncovered_metrics  # noqa: PLC0415
+
+    uncovered = uncovered_metrics(0.5, Config())
+    runs = {run for claim in CLAIMS for check in claim.checks for run in check.runs()}
+    outcomes = [_outcome(g, c, **{m: float("nan") for m in METRICS}, not_covered=uncovered) for g, c in runs]
+    judged = 0
+    for claim, v in zip(CLAIMS, verdicts(outcomes), strict=True):
+        if all(check.metric in uncovered for check in claim.checks):
+            assert v.verdict.startswith("not evaluated (") and "the run ends at 0.5 s" in v.verdict, v
+            judged += 1
+    assert judged >= len(CLAIMS) // 2

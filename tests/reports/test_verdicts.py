@@ -23,6 +23,7 @@ from drake_vsadmit.reports.verdicts import (
     _less,
     _order_verdict,
     combine,
+    evaluate,
 )
 from drake_vsadmit.running.paper_suite import group_metrics
 from tests.reports.outcomes import outcome as _outcome
@@ -131,3 +132,16 @@ def test_rules_combine_the_checks():
     assert combine(claim(rules), {"a": HOLDS, "b": HOLDS}) == HOLDS
     assert combine(claim(rules), {"a": HOLDS, "b": "does not hold"}) == "only a"
     assert combine(claim(rules, "b says {b}"), {"a": "does not hold", "b": INCONCLUSIVE}) == f"b says {INCONCLUSIVE}"
+
+
+def test_a_window_the_run_did_not_simulate_is_not_evaluated():
+    """A metric NaN because its window was not simulated is not a NaN that never converged: not evaluated."""
+    claim = Claim("x", "Case 1", "claim", (Bound("m", (G_L,), 1.0),), ())
+    short = {"m": math.nan, "not_covered": {"m": "the run ends at 0.5 s, before the steady window starts at 10 s"}}
+    verdict = evaluate(claim, RunData(group_metrics([_outcome(*G_L, **short)]), {}))
+    assert verdict.verdict == "not evaluated (m of g / ltasmc: the run ends at 0.5 s, before the steady window " \
+        "starts at 10 s)"
+    never = evaluate(claim, RunData(group_metrics([_outcome(*G_L, m=math.nan)]), {}))  # covered, never reached
+    assert never.verdict == "does not hold"
+    missing = evaluate(claim, RunData({}, {}))
+    assert missing.verdict == "not evaluated (no finished run of g / ltasmc)"
