@@ -131,6 +131,10 @@ def _studies_without_summaries(tmp: Path) -> list[str]:
     return ["studies", "--doc-only", "--out", str(tmp / "studies"), "--doc", str(tmp / "studies.md")]
 
 
+def _spec(text: str) -> Callable[[Path], list[str]]:
+    return lambda tmp: ["sweep", _file(tmp, "spec.yaml", text), "--out", str(tmp / "s"), "--workers", "1"]
+
+
 #: (name, argv builder, exit code, message fragment)
 CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     # -- flags
@@ -224,6 +228,14 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("studies --doc-only of a missing folder", lambda tmp: ["studies", "--doc-only", "--out", str(tmp / "no"),
      "--doc", str(tmp / "s.md")], 2, "no such folder; --doc-only reports"),  # fmt: skip
     ("studies --doc-only without summaries", _studies_without_summaries, 2, "no study there has a summary.csv"),
+    # -- plans too large to build
+    ("sweep of 10^8 seeds", _spec("case: 1\ncontrollers: [ltasmc]\nseeds: 100000000\n"), 2,
+     "seeds = 100000000; allowed: at most 100,000 seeds"),
+    ("sweep of 10^9 samples", _spec("case: 1\ncontrollers: [ltasmc]\nrandom:\n  admittance.rho: {uniform: [1, 2], "
+                                     "samples: 1000000000}\n"), 2, "samples = 1000000000; allowed: an integer in [1, "),
+    ("sweep of 10^6 runs", _spec("case: 1\ncontrollers: [ltasmc, asmc]\nseeds: 1000\ngrid:\n  admittance.rho: ["
+                                 + ", ".join(str(100 + i) for i in range(500)) + "]\n"), 2,
+     "it plans 1,000,000 runs (controllers x seeds x grid x zip x random samples); allowed: at most 100,000"),
 ]
 
 

@@ -70,7 +70,8 @@ def check_dask_scheduler(address: str, timeout_s: float = PROBE_TIMEOUT_S) -> No
             f"invalid --dask-scheduler {address!r}: no answer to the TCP connection in {timeout_s:g} s; {allowed}"
         ) from None
     except OSError as e:
-        raise ConfigError(f"invalid --dask-scheduler {address!r}: {e.strerror or e}; {allowed}") from None
+        why = e.strerror or e
+        raise ConfigError(f"invalid --dask-scheduler {address!r}: cannot connect ({why}); {allowed}") from None
     data, closed = b"", False
     with sock:
         deadline = time.monotonic() + timeout_s

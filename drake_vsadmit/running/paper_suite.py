@@ -16,6 +16,7 @@ from pathlib import Path
 
 from drake_vsadmit.config import Config, ConfigError, case_path, load_config, replace
 from drake_vsadmit.files.atomic import json_safe, write_json_atomic
+from drake_vsadmit.files.process import die_with_parent
 from drake_vsadmit.running.run_folder import run_case, write_stability
 
 #: Fields whose Case 3 values (cases/case3.yaml, docs/modelling.md, 'Noise levels') are switched on in Case 1 as a
@@ -163,6 +164,12 @@ def _warm_up() -> None:
     import drake_vsadmit.running.simulate  # noqa: F401, PLC0415
 
 
+def _start_worker(parent_pid: int) -> None:
+    """A pool worker: it ends with the process that started it (even a SIGKILLed one), and warms up."""
+    die_with_parent(parent_pid)
+    _warm_up()
+
+
 def expected_cost(spec: RunSpec) -> float:
     """A run's relative cost, to start the longest first: its simulated time, 1.4 times that when its time
     series are saved and plotted.  A rough weight: only the order in which the runs start depends on it."""
@@ -235,7 +242,9 @@ def run_all(
                 outcomes[i] = execute(specs[i], out_root, plot)
                 finished(done, i)
             return outcomes  # type: ignore[return-value]
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_warm_up) as pool:
+        with concurrent.futures.ProcessPoolExecutor(
+            max_workers=workers, initializer=_start_worker, initargs=(os.getpid(),)
+        ) as pool:
             futures = {pool.submit(_execute_star, (specs[i], out_root, plot)): i for i in order}
             for done, fut in enumerate(concurrent.futures.as_completed(futures), start=1):
                 i = futures[fut]

@@ -76,6 +76,8 @@ from drake_vsadmit.analysis.metrics import METRICS
 from drake_vsadmit.config import Config, ConfigError, dump_config, load_config, replace, resolve_config
 from drake_vsadmit.config import schema as yaml_schema
 from drake_vsadmit.files.atomic import write_text_atomic
+from drake_vsadmit.files.process import die_with_parent
+from drake_vsadmit.running.dask_probe import check_dask_scheduler
 from drake_vsadmit.running.run_folder import METRICS_FILE, STATUS_FAILED, STATUS_OK, RunRecord, load_metrics, write_run
 from drake_vsadmit.running.signals import TIMESERIES_KEYS
 
@@ -105,6 +107,9 @@ SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_N
 #: Columns of summary.csv around the swept fields and the metrics (METRICS, in its order, wall_time_s last).
 ID_COLUMNS = ("run_id", "controller", "seed")
 STATUS_COLUMNS = ("status", "error", "wall_time_s")
+#: The most runs a plan may hold: each is a configuration built and validated up front (about 5 kB of YAML and a
+#: Config) and a simulation of seconds to minutes, so 10**5 is hundreds of MB and weeks of computing.
+MAX_PLAN_RUNS = 10**5
 #: How long ``--dask-scheduler`` tries to reach the scheduler [s].
 CONNECT_TIMEOUT_S = 10
 #: ``failure["system"]`` of a run that raised in the sweep's own machinery (not in a block of the diagram).
@@ -214,8 +219,9 @@ def _random_axis(name: str, value: object, where: str) -> RandomAxis:
     dist = dists[0]
     params = value[dist]
     samples = value.get("samples", 1)
-    if not _is_int(samples) or samples < 1:
-        raise _bad(where, f"random.{name}.samples", samples, "an integer >= 1")
+    if not _is_int(samples) or not 1 <= samples <= MAX_PLAN_RUNS:
+        raise _bad(where, f"random.{name}.samples", samples, f"an integer in [1, {MAX_PLAN_RUNS:,}] (the most runs a "
+                   "sweep may plan)")  # fmt: skip
     if dist == "choice":
         ok = isinstance(params, list) and len(params) > 0
     else:
@@ -259,6 +265,8 @@ def parse_spec(text: str, where: str = "") -> SweepSpec:
     ):
         raise _bad(where, "controllers", controllers, "a non-empty list of distinct controller names")
     seeds_value = data.get("seeds", 1)
+    if _is_int(seeds_value) and seeds_value > MAX_PLAN_RUNS:
+        raise _bad(where, "seeds", seeds_value, f"at most {MAX_PLAN_RUNS:,} seeds (the most runs a sweep may plan)")
     if _is_int(seeds_value) and seeds_value >= 1:
         seeds = tuple(range(seeds_value))
     elif (
@@ -299,6 +307,13 @@ def parse_spec(text: str, where: str = "") -> SweepSpec:
                     "in one place"
                 )
             seen[name] = f"{section}.{name}"
+    per_point = math.prod(len(v) for v in grid.values()) * math.prod(a.samples for a in random.values())
+    size = len(controllers) * len(seeds) * per_point * next(iter(lengths), 1)
+    if size > MAX_PLAN_RUNS:
+        raise SpecError(
+            f"invalid sweep spec{where}: it plans {size:,} runs (controllers x seeds x grid x zip x random samples); "
+            f"allowed: at most {MAX_PLAN_RUNS:,}"
+        )
     return SweepSpec(
         case=str(case),
         controllers=tuple(controllers),
@@ -440,9 +455,11 @@ def failure_metrics(error: BaseException, wall_time_s: float = math.nan) -> dict
     }
 
 
-def _init_worker() -> None:
-    """A pool worker: Ctrl-C is the parent's to handle (it stops the workers); pydrake imported once, up front."""
+def _init_worker(parent_pid: int) -> None:
+    """A pool worker: Ctrl-C is the parent's to handle (it stops the workers), the worker ends with its parent
+    (even a SIGKILLed one); pydrake imported once, up front."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent_pid)
     import drake_vsadmit.running.run_folder  # noqa: F401, PLC0415
     import drake_vsadmit.running.simulate  # noqa: F401, PLC0415
 
@@ -483,7 +500,9 @@ class ProcessExecutor:
 
     def _start(self) -> ProcessPoolExecutor:
         context = multiprocessing.get_context("spawn")  # a fresh interpreter: no threads or Drake state forked
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=context, initializer=_init_worker)
+        return ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),)
+        )
 
     def __enter__(self) -> ProcessExecutor:
         # Workers inherit the environment when they start (lazily, as runs are submitted): set it for the pool's life.
@@ -598,6 +617,7 @@ class DaskExecutor:
             )
             self._client = Client(self._cluster)
         else:
+            check_dask_scheduler(self.address)  # a listener that is not Dask: refused in seconds, saying what it is
             try:
                 self._client = Client(self.address, timeout=f"{CONNECT_TIMEOUT_S}s")
             except (OSError, TimeoutError, ValueError, TypeError) as e:

@@ -140,3 +140,49 @@ def test_exit_codes_are_written_in_the_readme():
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     for code in cli.EXIT_CODES:
         assert f"| {code} |" in readme
+
+
+def test_a_sweep_on_a_listener_that_is_not_dask_fails_in_seconds(tmp_path, monkeypatch, capsys):
+    """`vsadmit sweep --dask-scheduler` at a real TCP listener on 127.0.0.1 that accepts and says nothing: exit 2
+    in seconds, naming what answered, nothing written.  The time includes planning the sweep (importing pydrake,
+    validating its configurations: several seconds on a loaded machine); the probe itself waits 1 s.  Without
+    the probe Dask's client waited for minutes."""
+    import socket  # noqa: PLC0415
+
+    from drake_vsadmit.running import dask_probe  # noqa: PLC0415
+
+    monkeypatch.setattr(dask_probe, "PROBE_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(dask_probe.check_dask_scheduler, "__defaults__", (1.0,))
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(TINY_SWEEP)
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        port = server.getsockname()[1]
+        start = time.monotonic()
+        code = cli.main(["sweep", str(spec), "--out", str(tmp_path / "s"), "--dask-scheduler", f"tcp://127.0.0.1:{port}"])
+        elapsed = time.monotonic() - start
+    assert code == 2 and elapsed < 30
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "accepted the connection but sent nothing in 1 s" in err[0]
+    assert not (tmp_path / "s" / "summary.csv").exists()
+
+
+def test_the_workers_of_a_sigkilled_sweep_die_with_it(tmp_path):
+    """SIGKILL gives a sweep no chance to stop its pool: its worker processes end on their own within seconds."""
+    import psutil  # noqa: PLC0415
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("case: 1\ncontrollers: [ltasmc]\nduration_s: 5.0\nseeds: 4\n")
+    proc = subprocess.Popen([*VSADMIT, "sweep", str(spec), "--out", str(tmp_path / "s"), "--workers", "2", "--no-plot"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(parent.children()) < 2:  # the pool's workers (spawned on submit)
+        time.sleep(0.2)
+    workers = [c for c in parent.children(recursive=True) if "resource_tracker" not in " ".join(c.cmdline())]
+    assert len(workers) >= 2
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    for p in alive:
+        p.kill()
+    assert not alive
