@@ -44,6 +44,7 @@ from drake_vsadmit.running.simulate import forward_kinematics, timeseries_from_l
 from drake_vsadmit.station.control import AddVisionAdmittanceControl, VisionAdmittanceControl
 from drake_vsadmit.station.diagram import STATE_LOG, add_log_sink, log_ports
 from drake_vsadmit.station.lcm import AddControlLcm, ControlLcm, connect_command, take_new_messages
+from drake_vsadmit.station.registry import expected_frame_age_s
 
 
 @dataclass
@@ -263,6 +264,10 @@ def run_control(config: Config, out_dir: Path, *, url: str | None = None) -> dic
     metrics.update(wall_time_s=wall, sim_time_s=proc.simulator.get_context().get_time(), case=config.case,
                    controller=config.controller, seed=config.seed)  # fmt: skip
     metrics["realtime"] = realtime_summary(ticks)
+    # Stale features: a tick whose frame was older than it can be when all is well (row 0: before any frame).
+    metrics["realtime"]["stale_feature_ticks"] = int(
+        np.sum(ts["feature_age_s"][1:] > expected_frame_age_s(config) + 1e-9)
+    )
     metrics["command_link"] = {link.channel: link.counts() for link in proc.links}
     write_run(out_dir, config, metrics, ts)
     write_ticks(out_dir, {**ticks.arrays(), "status_stamp_s": proc.statuses.arrays()["stamp_s"],

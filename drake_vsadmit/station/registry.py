@@ -32,13 +32,19 @@ def _adm_rates(config: Config, uses_adm: bool) -> dict[str, list[float] | None]:
     return {"h1": adm.h1, "h2": adm.h2} if uses_adm else {"h1": None, "h2": None}
 
 
+def expected_frame_age_s(config: Config) -> float:
+    """The oldest the frame a controller holds can be when all is well [s]: the latency, one camera period and
+    one control tick."""
+    return config.camera.latency_s + config.camera.sample_period_s + config.control.period_s
+
+
 def _camera_loss(config: Config, kp: float, kd: float) -> CameraLossPolicy | None:
     if not camera_can_fail(config):
         return None
-    c, cam = config.control, config.camera
-    # The camera is lost when its frame is older than it can be when all is well (the latency, one camera period
-    # and one control tick) by more than camera_timeout_s: a slow or late camera is not a lost one.
-    expected_age = cam.latency_s + cam.sample_period_s + c.period_s
+    c = config.control
+    # The camera is lost when its frame is older than it can be when all is well by more than camera_timeout_s:
+    # a slow or late camera is not a lost one.
+    expected_age = expected_frame_age_s(config)
     return CameraLossPolicy(
         timeout_s=expected_age + c.camera_timeout_s, min_features=c.min_features, kp_per_s2=kp, kd_per_s=kd
     )

@@ -95,7 +95,7 @@ def test_lockstep_folders_say_what_each_process_did(lockstep_pair):
     assert cell["hold_ticks"] == 0 and cell["commands_late"] == 0  # lockstep: every command before its tick
     rt = control["realtime"]
     assert rt["ticks"] == round(DURATION_S / 1e-3) + 1  # the statuses of t_0 ... t_N, each answered once
-    assert rt["lost_statuses"] == 0
+    assert rt["lost_statuses"] == 0 and rt["stale_feature_ticks"] == 0  # a frame per tick, 1 ms old
     assert rt["compute_us_p50"] > 0 and rt["compute_us_max"] >= rt["compute_us_p99"] >= rt["compute_us_p50"]
     # The controller's signals are the control folder's: NaN in the cell's.
     assert np.all(np.isnan(load_timeseries(lockstep_pair / "cell")["tau_cmd"]))
