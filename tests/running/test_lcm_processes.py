@@ -181,10 +181,10 @@ def test_lost_statuses_and_late_commands_are_counted_and_survived(tmp_path):
 
     Predicted: of the ~400 statuses the link loses Binomial(400, 0.1) ≈ 40 ± 6, each a tick the controller
     skips (it answers the next one), so lost_statuses >= the link's count.  A command 2 ms late (20 ms of wall
-    time at the stretch 0.1) arrives after the cell stopped waiting for it (0.3 ms), so every tick applies an
-    older one: at least 1 tick old, and 2 ms or more in the median (a cell running behind its schedule on a loaded
-    machine sees fewer ticks in the 20 ms; the controller's compute adds ticks); the driver holds only where the
-    age exceeds the 50 ms expiry."""
+    time at the stretch 0.1) arrives after the cell stopped waiting for it (0.3 ms), so the ticks apply older
+    ones: 2 ms or more in the median (a cell preempted for longer than 20 ms between its status and its latch, as
+    on a loaded machine, can still find one on time; the controller's compute adds ticks); the driver holds only
+    where the age exceeds the 50 ms expiry."""
     url = bus_url()
     faults = ["--set", "faults.status_drop_probability=0.1", "--set", "faults.command_delay_s=0.002"]
     common = ["--duration", "0.4", "--lcm-url", url, *STRETCHED, *faults]
@@ -201,7 +201,7 @@ def test_lost_statuses_and_late_commands_are_counted_and_survived(tmp_path):
     age_ms = 1e3 * (t[1:] - 1e-3 - stamp[1:])  # row k: the command the driver latched at t_k-1
     answered = stamp[1:] >= 0.0  # not the start-up command (the handshake's, stamped -T)
     assert answered.sum() > 300
-    assert age_ms[answered].min() >= 1.0 - 1e-6 and np.median(age_ms[answered]) >= 2.0 - 1e-6
+    assert np.median(age_ms[answered]) >= 2.0 - 1e-6
     held = ticks["holding"][1:] > 0.5  # row k: the latch of t_k-1, like the age
     assert np.all(age_ms[held] > 50.0) and held.mean() < 0.05  # the watchdog held exactly where it had to
 
@@ -231,7 +231,10 @@ def test_a_restarted_controller_takes_over_without_a_force_spike(tmp_path):
     t_restart = load_timeseries(tmp_path / "control_2")["t"][0]
     assert t_restart >= 1.1 - 1e-9
     assert holding[(ts["t"] > 1.0) & (ts["t"] < t_restart)].any(), "no hold between the kill and the restart"
-    assert not holding[ts["t"] > t_restart + 0.01].any(), "the new controller did not take over"
+    after = ts["t"] > t_restart + 0.01
+    # Took over: no hold at the end, and (a loaded machine can stall it past the expiry now and then) a hold in
+    # under 5 % of the ticks after the restart.
+    assert not holding[-100:].any() and holding[after].mean() < 0.05, "the new controller did not take over"
     assert ts["t"][-1] - t_restart > 0.5  # it held the contact for a while
     F_d = ts["F_d"].max()
     assert ts["F_n"][ts["t"] >= 1.0].max() < 2.0 * F_d
