@@ -113,6 +113,7 @@ def build_cell_process(config: Config, url: str | None = None) -> CellProcess:
         channels=channels,
         n_W=robot.n_W,
         num_features=len(config.camera.features_W_m),
+        f_t_meas_W=cell.sensors.force_sensor.GetOutputPort("f_t_meas_W"),
     )
     desired = add_desired_trajectory(builder, model=model, config=config, q0_rad=np.asarray(config.robot.q0_rad))
     ports = {STATE_LOG: robot.plant.get_state_output_port(robot.arm), **cell.sensors.signal_ports()}

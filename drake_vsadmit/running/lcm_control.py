@@ -85,7 +85,12 @@ def build_control_process(config: Config, url: str | None = None) -> ControlProc
         n_W=n_W,
     )
     control = AddVisionAdmittanceControl(
-        builder, measurements=adaptors.measurements, controller_model=model, config=config, n_W=n_W
+        builder,
+        measurements=adaptors.measurements,
+        controller_model=model,
+        config=config,
+        n_W=n_W,
+        f_t_meas_W=adaptors.f_t_meas_W,
     )
     connect_command(builder, adaptors, control.tau_applied_output_port())
     m = adaptors.measurements

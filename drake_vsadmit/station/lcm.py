@@ -63,11 +63,13 @@ def utime_of(t_s: float) -> int:
 # -- the messages as plain functions (what the adaptor systems call, and the tests check) --------------------
 
 
-def wrench_message(F_N: float, n_W: np.ndarray, t_s: float) -> lcmt_force_torque:
-    """The wrist sensor's normal force F [N] as a world-frame force F n_W (no torque), stamped t [ms]."""
+def wrench_message(F_N: float, n_W: np.ndarray, t_s: float, f_t_W: np.ndarray | None = None) -> lcmt_force_torque:
+    """The wrist sensor's force as a world-frame force F n_W + f_t [N] (its normal reading and its tangential
+    one, ``f_t_W``, 0 when not given; no torque), stamped t [ms]."""
     msg = lcmt_force_torque()
     msg.timestamp = int(round(t_s * 1e3))  # lcmt_force_torque's stamp is in milliseconds
-    msg.fx, msg.fy, msg.fz = (float(F_N * c) for c in n_W)
+    f = F_N * np.asarray(n_W, dtype=float) + (0.0 if f_t_W is None else np.asarray(f_t_W, dtype=float))
+    msg.fx, msg.fy, msg.fz = (float(c) for c in f)
     msg.tx = msg.ty = msg.tz = 0.0
     return msg
 
@@ -75,6 +77,12 @@ def wrench_message(F_N: float, n_W: np.ndarray, t_s: float) -> lcmt_force_torque
 def normal_force_of(msg: lcmt_force_torque, n_W: np.ndarray) -> float:
     """n_W · f [N]: the force along the plane's normal of a world-frame force (a full wrench works too)."""
     return float(n_W[0] * msg.fx + n_W[1] * msg.fy + n_W[2] * msg.fz)
+
+
+def tangential_force_of(msg: lcmt_force_torque, n_W: np.ndarray) -> np.ndarray:
+    """f - (n_W · f) n_W [N, world]: the part of the force along the plane."""
+    f = np.array([msg.fx, msg.fy, msg.fz])
+    return f - normal_force_of(msg, n_W) * np.asarray(n_W, dtype=float)
 
 
 def features_message(
@@ -103,13 +111,14 @@ def features_of(msg: lcmt_image_features) -> tuple[np.ndarray, np.ndarray, np.nd
 
 
 class WrenchSender(LeafSystem):
-    """The wrist sensor's normal force as an ``lcmt_force_torque`` (:func:`wrench_message`).
+    """The wrist sensor's normal and tangential force as an ``lcmt_force_torque`` (:func:`wrench_message`).
 
     .. pydrake_system::
 
         name: WrenchSender
         input_ports:
         - F_meas
+        - f_t_meas_W
         output_ports:
         - lcmt_force_torque
     """
@@ -118,14 +127,17 @@ class WrenchSender(LeafSystem):
         super().__init__()
         self._n_W = np.asarray(n_W, dtype=float)
         self._F = self.DeclareVectorInputPort("F_meas", 1)
+        self._f_t = self.DeclareVectorInputPort("f_t_meas_W", 3)
         self.DeclareAbstractOutputPort("lcmt_force_torque", lambda: AbstractValue.Make(lcmt_force_torque()), self._calc)
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(wrench_message(self._F.Eval(context)[0], self._n_W, context.get_time()))
+        F, f_t = self._F.Eval(context)[0], self._f_t.Eval(context)
+        output.set_value(wrench_message(F, self._n_W, context.get_time(), f_t))
 
 
 class WrenchReceiver(LeafSystem):
-    """``F_meas`` [N] = n_W · f of the newest ``lcmt_force_torque`` (:func:`normal_force_of`).
+    """``F_meas`` [N] = n_W · f and ``f_t_meas_W`` [N, world] = f - (n_W · f) n_W of the newest
+    ``lcmt_force_torque`` (:func:`normal_force_of`, :func:`tangential_force_of`).
 
     .. pydrake_system::
 
@@ -134,6 +146,7 @@ class WrenchReceiver(LeafSystem):
         - lcmt_force_torque
         output_ports:
         - F_meas
+        - f_t_meas_W
     """
 
     def __init__(self, *, n_W: np.ndarray):
@@ -141,9 +154,13 @@ class WrenchReceiver(LeafSystem):
         self._n_W = np.asarray(n_W, dtype=float)
         self._msg = self.DeclareAbstractInputPort("lcmt_force_torque", AbstractValue.Make(lcmt_force_torque()))
         self.DeclareVectorOutputPort("F_meas", 1, self._calc)
+        self.DeclareVectorOutputPort("f_t_meas_W", 3, self._calc_tangential)
 
     def _calc(self, context: Context, output) -> None:
         output.SetAtIndex(0, normal_force_of(self._msg.Eval(context), self._n_W))
+
+    def _calc_tangential(self, context: Context, output) -> None:
+        output.SetFromVector(tangential_force_of(self._msg.Eval(context), self._n_W))
 
 
 class FeaturesSender(LeafSystem):
@@ -275,10 +292,12 @@ def AddCellLcm(
     channels: Channels,
     n_W: np.ndarray,
     num_features: int,
+    f_t_meas_W: OutputPort | None = None,
 ) -> CellLcm:
     """Connect the cell's measurements to the publishers and the command subscriber, through ``driver``, to
     the arm's torque input ``tau_input``.  Status: q, v measured; position_commanded = q (torque-only);
-    torque_commanded the newest command, torque_measured what the driver applies, torque_external 0."""
+    torque_commanded the newest command, torque_measured what the driver applies, torque_external 0.  The wrench:
+    the normal force and ``f_t_meas_W``, the sensor's tangential force (0 when None)."""
     n = driver.get_output_port(0).size()
     connect = builder.Connect
     command = _subscriber(builder, channels.command, lcmt_iiwa_command, lcm, cpp=True)
@@ -307,7 +326,10 @@ def AddCellLcm(
     connect(status.get_output_port(), status_pub.get_input_port())
 
     wrench = builder.AddNamedSystem("wrench_sender", WrenchSender(n_W=n_W))
-    connect(measurements.F_meas, wrench.get_input_port())
+    connect(measurements.F_meas, wrench.GetInputPort("F_meas"))
+    if f_t_meas_W is None:  # a sensor that reads only the normal force
+        f_t_meas_W = builder.AddNamedSystem("no_tangential_force", ConstantVectorSource(np.zeros(3))).get_output_port()
+    connect(f_t_meas_W, wrench.GetInputPort("f_t_meas_W"))
     wrench_pub = _publisher(builder, channels.wrench, lcmt_force_torque, lcm, cpp=False)
     connect(wrench.get_output_port(), wrench_pub.get_input_port())
     features = builder.AddNamedSystem("features_sender", FeaturesSender(num_features=num_features))
@@ -330,6 +352,8 @@ class ControlLcm:
     """The controller's adaptors: the measurements from the subscribers, and the command publisher."""
 
     measurements: Measurements
+    #: The wrist sensor's tangential force (for control.friction_compensation: measured_wrench).
+    f_t_meas_W: OutputPort
     subscribers: list[LcmSubscriberSystem]
     status_subscriber: LcmSubscriberSystem
     command_publisher: LcmPublisherSystem
@@ -366,7 +390,7 @@ def AddControlLcm(
     connect(features.get_output_port(), features_rx.get_input_port())
     measurements = Measurements(
         state=state.get_output_port(),
-        F_meas=wrench_rx.get_output_port(),
+        F_meas=wrench_rx.GetOutputPort("F_meas"),
         s=features_rx.GetOutputPort("s"),
         Z=features_rx.GetOutputPort("Z"),
         valid=features_rx.GetOutputPort("valid"),
@@ -380,6 +404,7 @@ def AddControlLcm(
     connect(status_rx.GetOutputPort("time_measured"), sender.GetInputPort("time"))
     return ControlLcm(
         measurements=measurements,
+        f_t_meas_W=wrench_rx.GetOutputPort("f_t_meas_W"),
         subscribers=[features, wrench, status],
         status_subscriber=status,
         command_publisher=publisher,

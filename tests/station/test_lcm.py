@@ -21,6 +21,7 @@ from drake_vsadmit.station.lcm import (
     features_of,
     normal_force_of,
     take_new_messages,
+    tangential_force_of,
     wrench_message,
 )
 from drake_vsadmit.station.lcmtypes.lcmt_image_features import lcmt_image_features
@@ -32,6 +33,7 @@ STATE = RNG.normal(size=2 * N_JOINTS)
 S_PX, Z_M = RNG.uniform(100, 900, 2 * N_FEATURES), RNG.uniform(0.2, 0.5, N_FEATURES)
 VALID = np.array([1.0, 0.0, 1.0, 1.0])
 F_N, FRAME_TIME_S = 9.87654321, -0.0123
+F_T_W = np.array([0.25, -0.5, 0.0])  # a tangential force on the plane z = const
 
 
 def test_wrench_message_carries_the_normal_force_along_n_and_a_millisecond_stamp():
@@ -41,6 +43,16 @@ def test_wrench_message_carries_the_normal_force_along_n_and_a_millisecond_stamp
     assert normal_force_of(msg, np.array([0.0, 0.0, 1.0])) == F_N  # exact along an axis
     n = np.array([0.6, 0.0, 0.8])
     assert normal_force_of(wrench_message(F_N, n, 0.0), n) == pytest.approx(F_N, rel=1e-15)
+
+
+def test_wrench_message_carries_the_tangential_force_exactly_along_an_axis_normal():
+    n, f_t = np.array([0.0, 0.0, 1.0]), np.array([0.3125, -1.75, 0.0])
+    msg = wrench_message(F_N, n, 0.0, f_t)
+    assert normal_force_of(msg, n) == F_N
+    np.testing.assert_array_equal(tangential_force_of(msg, n), f_t)
+    n = np.array([0.6, 0.0, 0.8])
+    f_t = np.array([0.8, 0.0, -0.6]) * 1.5  # along the plane of this normal
+    np.testing.assert_allclose(tangential_force_of(wrench_message(F_N, n, 0.0, f_t), n), f_t, atol=1e-14)
 
 
 def test_features_message_round_trip_is_exact():
@@ -76,6 +88,7 @@ def _cell_side(lcm, channels):
             ("frame_time_s", [FRAME_TIME_S]),
         )
     }
+    f_t = builder.AddSystem(ConstantVectorSource(F_T_W)).get_output_port()
     config = Config()
     driver = TorqueDriver(
         model=ArmModel.from_config(config), period_s=1e-3, expiry_s=0.05, damping_Nm_s_per_rad=np.full(N_JOINTS, 2.0)
@@ -90,6 +103,7 @@ def _cell_side(lcm, channels):
         channels=channels,
         n_W=np.array([0.0, 0.0, 1.0]),
         num_features=N_FEATURES,
+        f_t_meas_W=f_t,
     )
     return builder.Build(), cell
 
@@ -125,6 +139,9 @@ def test_measurements_and_command_round_trip_over_memq():
     ):
         port = getattr(m, name)
         np.testing.assert_array_equal(port.Eval(port.get_system().GetMyContextFromRoot(control_ctx)), expected, name)
+    np.testing.assert_array_equal(
+        control.f_t_meas_W.Eval(control.f_t_meas_W.get_system().GetMyContextFromRoot(control_ctx)), F_T_W
+    )
     assert control.status_time.Eval(control.status_time.get_system().GetMyContextFromRoot(control_ctx))[0] == 0.004
 
     # The command answers the status: stamped with its time, the torque bit for bit, latched by the driver.
