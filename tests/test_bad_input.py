@@ -113,6 +113,12 @@ def _foreign_summary(tmp: Path) -> list[str]:
     return ["sweep-plot", str(_sweep_folder(tmp, "name,value\na,1\nb,2\n"))]
 
 
+def _binary_summary(tmp: Path) -> list[str]:
+    folder = _sweep_folder(tmp, "")
+    (folder / "summary.csv").write_bytes(b"\xff\xfe\x00garbage")
+    return ["sweep-plot", str(folder)]
+
+
 def _figures_a_file(tmp: Path) -> list[str]:
     summary = "run_id,controller,seed,admittance.rho,status,error,wall_time_s\nab,ltasmc,0,100,ok,,1\n"
     folder = _sweep_folder(tmp, summary)
@@ -215,6 +221,9 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("replay of a run with no rows", _failed_without_rows, 2, "nothing to replay, it logged no row"),
     ("replay --html a folder", lambda tmp: ["replay", str(_run_folder(tmp)), "--html", str(tmp)], 2,
      "invalid --html"),
+    ("replay faster than the log", lambda tmp: ["replay", str(_run_folder(tmp)), "--fps", "1e9"], 2,
+     "invalid --fps 1e+09: allowed: at most the log's rate, 1000 rows per second"),
+    ("sweep-plot of a binary summary", _binary_summary, 2, "summary.csv is not a CSV text file"),
     ("replay of a missing folder", _argv("replay", "nope"), 2, "'nope': not a run folder of `vsadmit run` (no such"),
     ("compare --out a file", lambda tmp: ["compare", "--case", "1", "--out", _file(tmp, "f", "x")], 2,
      "it is a file"),

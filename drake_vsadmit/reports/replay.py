@@ -189,6 +189,10 @@ def write_replay(run_dir: Path, html_path: Path, fps: float = 30.0, meshcat: Mes
     missing = [k for k in ("t", "q", "p_tool", "p_d", "X_WC") if k not in ts]
     if missing:
         raise KeyError(f"{run_dir / TIMESERIES_FILE} lacks {missing}")
+    if len(ts["t"]) > 1:
+        log_rate = (len(ts["t"]) - 1) / float(ts["t"][-1] - ts["t"][0])  # frames beyond the log repeat its rows
+        if fps > log_rate * (1 + 1e-9):
+            raise ConfigError(f"invalid --fps {fps:g}: allowed: at most the log's rate, {log_rate:.6g} rows per second")
     if len(ts["t"]) == 0:
         why = RunRecord(config, load_metrics(run_dir), {}).failure_message if (run_dir / METRICS_FILE).is_file() else ""
         raise ConfigError(f"invalid run folder {str(run_dir)!r}: nothing to replay, it logged no row ({why})")

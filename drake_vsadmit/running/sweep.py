@@ -76,6 +76,7 @@ from drake_vsadmit.analysis.metrics import METRICS
 from drake_vsadmit.config import Config, ConfigError, dump_config, load_config, replace, resolve_config
 from drake_vsadmit.config import schema as yaml_schema
 from drake_vsadmit.files.atomic import write_text_atomic
+from drake_vsadmit.files.lock import LOCK_FILE, FolderLock
 from drake_vsadmit.files.process import die_with_parent
 from drake_vsadmit.running.dask_probe import check_dask_scheduler
 from drake_vsadmit.running.run_folder import METRICS_FILE, STATUS_FAILED, STATUS_OK, RunRecord, load_metrics, write_run
@@ -701,7 +702,7 @@ def prepare_sweep_dir(out_dir: Path, spec: SweepSpec, write: bool = True) -> Pat
                 "allowed: the same spec (to resume that sweep), or a new or empty folder"
             )
         return out_dir
-    if out_dir.is_dir() and any(out_dir.iterdir()):
+    if out_dir.is_dir() and any(p.name != LOCK_FILE for p in out_dir.iterdir()):
         raise ConfigError(
             f"invalid --out {str(out_dir)!r}: the folder is not empty and holds no {SPEC_FILE}; allowed: a new or "
             "empty folder, or a sweep's folder to resume it"
@@ -865,9 +866,11 @@ def run_sweep(
     ran = failed = 0
     bar = None
     prepared = False
+    lock: FolderLock | None = None
     with _sigterm_as_interrupt():
         try:
             with executor:  # a cluster that cannot be reached is refused here, before anything is written
+                lock = FolderLock(out_dir).acquire()  # one sweep writes a folder at a time
                 prepare_sweep_dir(out_dir, spec)
                 prepared = True
                 todo = [r for r in plan.runs if not _finished_ok(run_dir(out_dir, r.run_id))]
@@ -894,6 +897,8 @@ def run_sweep(
                 bar.close()
             if prepared:
                 _, rows = write_summary(plan, out_dir)
+            if lock is not None:
+                lock.release()
     skipped = len(plan.runs) - len(todo)
     result = SweepResult(plan, out_dir, skipped, ran, failed, rows)
     # ``plot``: the figures are drawn by the caller (drake_vsadmit.reports.sweep_figures imports this module, not the
@@ -913,6 +918,10 @@ def load_summary(out_dir: Path | str) -> tuple[SweepSpec, list[dict[str, str]]]:
                 "`vsadmit sweep`"
             )
     spec = parse_spec(spec_file.read_text(encoding="utf-8"), f" {str(spec_file)!r}")
-    with summary_file.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
+    try:
+        with summary_file.open(newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+    except (UnicodeDecodeError, csv.Error) as e:
+        what = f"{SUMMARY_FILE} is not a CSV text file ({e})"
+        raise ConfigError(f"invalid sweep folder {str(out_dir)!r}: {what}") from None
     return spec, rows

@@ -186,3 +186,15 @@ def test_the_workers_of_a_sigkilled_sweep_die_with_it(tmp_path):
     for p in alive:
         p.kill()
     assert not alive
+
+
+def test_a_sweep_into_a_folder_another_writer_holds_is_refused(tmp_path, capsys):
+    from drake_vsadmit.files.lock import FolderLock  # noqa: PLC0415
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(TINY_SWEEP)
+    with FolderLock(tmp_path / "s", command="another sweep"):
+        assert cli.main(["sweep", str(spec), "--out", str(tmp_path / "s"), "--workers", "1", "--no-plot"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert f"is in use by PID {os.getpid()} (`another sweep`" in err[-1]
+    assert not (tmp_path / "s" / "spec.yaml").exists()
