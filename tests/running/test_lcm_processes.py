@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_vsadmit.config import case_path, load_config
+from drake_vsadmit.config import case_path, load_config, replace
 from drake_vsadmit.running.run_folder import load_metrics, load_timeseries
 from drake_vsadmit.running.simulate import run_simulation
 
@@ -238,3 +238,25 @@ def test_a_restarted_controller_takes_over_without_a_force_spike(tmp_path):
     assert ts["t"][-1] - t_restart > 0.5  # it held the contact for a while
     F_d = ts["F_d"].max()
     assert ts["F_n"][ts["t"] >= 1.0].max() < 2.0 * F_d
+
+
+def test_lockstep_with_the_drivers_gravity_and_the_measured_wrench(tmp_path):
+    """robot.driver_adds_gravity and control.friction_compensation: measured_wrench over LCM, against the same
+    configuration in one process.  Predicted: not bit for bit, to rounding: in one process the two gravity
+    offsets cancel at every evaluation of the continuous q(t), over LCM at the latched q_k, so each applied
+    torque differs by a few ulps of |g(q)| (about 1e-15 Nm); the tangential force travels exactly (n = +z)."""
+    url = bus_url()
+    changes = ["--set", "robot.driver_adds_gravity=true", "--set", "control.friction_compensation=measured_wrench"]
+    common = ["--duration", str(DURATION_S), "--lcm-url", url, "--lockstep", *changes]
+    cell = vsadmit("cell", *common, "--out", str(tmp_path / "cell"))
+    control = vsadmit("control", *common, "--out", str(tmp_path / "control"))
+    (rc_control, err_control), (rc_cell, err_cell) = finish(control), finish(cell)
+    assert (rc_cell, rc_control) == (0, 0), err_cell + err_control
+    both = {"robot.driver_adds_gravity": True, "control.friction_compensation": "measured_wrench"}
+    config = replace(load_config(case_path("case1")), **both)
+    ref = run_simulation(config, duration_s=DURATION_S).timeseries
+    cell_ts, control_ts = load_timeseries(tmp_path / "cell"), load_timeseries(tmp_path / "control")
+    for key in ("q", "v", "F_n", "F_meas", "s", "tau_applied"):
+        np.testing.assert_allclose(cell_ts[key], ref[key], rtol=1e-9, atol=1e-9, err_msg=f"cell: {key}")
+    for key in ("tau_cmd", "s_r", "p_r", "e_c"):
+        np.testing.assert_allclose(control_ts[key], ref[key], rtol=1e-9, atol=1e-9, err_msg=f"control: {key}")
