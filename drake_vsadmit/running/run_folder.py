@@ -217,8 +217,8 @@ def _unfinished(
     """The record of a run stopped outside its simulation (its diagram could not be built, Ctrl-C while building),
     written to ``out_dir`` unless a run of ours is there."""
     reason = (str(error).strip().splitlines() or [type(error).__name__])[0]
-    if isinstance(error, KeyboardInterrupt):
-        reason, system = f"interrupted ({reason or 'Ctrl-C'}) before the simulation started", "user"
+    if isinstance(error, KeyboardInterrupt):  # str() is "SIGTERM" for files.process.Terminated, "" for Ctrl-C
+        reason, system = f"interrupted ({str(error) or 'Ctrl-C'}) before the simulation started", "user"
     else:
         system = "simulator" if built else BUILD_SYSTEM
     metrics: dict[str, object] = {

@@ -188,3 +188,16 @@ def test_overwrite_replaces_only_the_files_of_a_run(tmp_path):
     assert _tiny_run(out, "--overwrite", "--seed", "2") == 0
     assert load_metrics(out)["seed"] == 2
     assert (out / "my_notes.txt").read_text() == "kept" and (out / "seed1").is_dir()
+
+
+def test_ctrl_c_while_building_keeps_a_failed_record(tmp_path, monkeypatch):
+    from drake_vsadmit.running import simulate  # noqa: PLC0415
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(simulate, "build_diagram", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_case(replace(Config(), **{"simulation.duration_s": 0.5}), tmp_path / "r", plot=False)
+    failure = load_metrics(tmp_path / "r")["failure"]
+    assert failure["reason"] == "interrupted (Ctrl-C) before the simulation started" and failure["system"] == "user"
