@@ -173,6 +173,8 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("set scalar for section", _set("admittance=3"), 2, "admittance = 3; allowed: a mapping"),
     ("set malformed yaml", _set("ltasmc.mu=[1,2"), 2, "malformed YAML"),
     ("set empty key part", _set("camera..focal_length_px=3"), 2, "empty part between dots"),
+    ("q0 outside the joint limits", _set("robot.q0_rad=[100,0,0,0,0,0]"), 2,
+     "robot.q0_rad[0] = 100.0; allowed: within the URDF's joint limits [-2.96, 2.96] rad"),
     ("q0 length", _set("robot.q0_rad=[1,2]"), 2, "robot.q0_rad = [1.0, 2.0]; allowed: one position per joint"),
     ("gains length", _set("ltasmc.mu=[1,2]"), 2, "ltasmc.mu = [1.0, 2.0]; allowed: a list of exactly 8 numbers"),
     ("negative gain", _set("ltasmc.phi=[10,10,10,10,10,10,10,-1]"), 2, "ltasmc.phi[7] = -1"),

@@ -97,12 +97,21 @@ def add_arm(plant: MultibodyPlant, cfg: RobotConfig) -> ModelInstanceIndex:
 
 
 def check_joint_count(plant: MultibodyPlant, cfg: RobotConfig) -> None:
+    """ConfigError unless robot.q0_rad has one entry per joint (each with an actuator), within the URDF's limits."""
     if plant.num_positions() != len(cfg.q0_rad) or plant.num_actuators() != plant.num_velocities():
         raise ConfigError(
             f"invalid configuration: robot.q0_rad has {len(cfg.q0_rad)} entries but the arm has "
             f"{plant.num_positions()} positions and {plant.num_actuators()} actuators for {plant.num_velocities()} "
             "velocities (each joint needs one actuator)"
         )
+    # The plant does not enforce the URDF's limits; a start outside them is an arm the URDF says cannot be there.
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    for i, q in enumerate(cfg.q0_rad):
+        if not lower[i] <= q <= upper[i]:
+            raise ConfigError(
+                f"invalid configuration: robot.q0_rad[{i}] = {q!r}; allowed: within the URDF's joint limits "
+                f"[{lower[i]:.4g}, {upper[i]:.4g}] rad"
+            )
 
 
 @dataclass(frozen=True)
