@@ -50,6 +50,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     out = Path(args.out) / f"case{case}"
     output_folder(Path(args.out), "--out")
     with FolderLock(output_folder(out, "--out")):
+        print(f"vsadmit compare: {len(specs)} runs on {args.workers or 'all'} worker processes", flush=True)
         outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot)
         for o in outcomes:
             if o.error:
