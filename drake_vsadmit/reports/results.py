@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_vsadmit.analysis.metrics import METRICS, STEADY_WINDOW_S
+from drake_vsadmit.analysis.metrics import METRICS, NOT_COVERED_KEY, STEADY_WINDOW_S
 from drake_vsadmit.config import Config
 from drake_vsadmit.files.atomic import write_atomic, write_text_atomic
 from drake_vsadmit.files.markdown import format_number, md_cell
@@ -72,7 +72,10 @@ def comparison_table(groups: dict, group: str, controllers: tuple[str, ...], cas
         cells = []
         for c in controllers:
             s = metric_summary(groups, group, c, key)
-            cell = s.text(METRICS[key].fmt)
+            runs = groups.get((group, c), [])
+            # NaN from a window the runs did not reach is not a criterion never reached (metrics.json not_covered).
+            uncovered = bool(runs) and all(key in (r.get(NOT_COVERED_KEY) or {}) for r in runs)
+            cell = "not simulated (the runs end before its window)" if uncovered else s.text(METRICS[key].fmt)
             paper = PAPER_VALUES.get((case, c), {}).get(key)
             if paper is not None:
                 ratio = f", ×{s.mean / paper:.2g}" if s.n and math.isfinite(s.mean) else ""

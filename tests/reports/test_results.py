@@ -122,3 +122,13 @@ def test_paper_writes_the_report_and_can_rerender_it_without_simulating(tmp_path
     assert "re-rendered" in again
     # Same verdicts and tables: only the first paragraph (how it was generated) differs.
     assert again.split("## Verdicts", 1)[1] == text.split("## Verdicts", 1)[1]
+
+
+def test_comparison_says_not_simulated_for_a_window_the_runs_did_not_reach():
+    """`vsadmit compare --duration 0.2`: the steady window was never simulated, which is not "not reached"."""
+    why = {"max_force_error_N": "the run ends at 0.2 s, before the steady window starts at 5 s"}
+    short = [_outcome("case1", "ltasmc", max_force_error_N=math.nan, convergence_time_s=math.nan, not_covered=why)]
+    table = comparison_table(group_metrics(short), "case1", ("ltasmc",))
+    row = "| max \\|F − F_d\\|, steady window 5–20 s [N] | not simulated (the runs end before its window) (paper"
+    assert row in table
+    assert "| approach convergence, 1 mm [s] | not reached (paper 0.6) |" in table  # covered, never converged
