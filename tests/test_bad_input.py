@@ -239,6 +239,9 @@ CASES: list[tuple[str, Callable[[Path], list[str]], int, str]] = [
     ("studies --doc-only of a missing folder", lambda tmp: ["studies", "--doc-only", "--out", str(tmp / "no"),
      "--doc", str(tmp / "s.md")], 2, "no such folder; --doc-only reports"),  # fmt: skip
     ("studies --doc-only without summaries", _studies_without_summaries, 2, "no study there has a summary.csv"),
+    ("cell --lcm-url not LCM's", _argv("cell", "--lcm-url", "nonsense://x"), 2,
+     "--lcm-url = 'nonsense://x'; allowed: an LCM URL"),
+    ("lcm.url not LCM's", _set("lcm.url=http://x"), 2, "lcm.url = 'http://x'; allowed: an LCM URL"),
     # -- plans too large to build
     ("sweep of 10^8 seeds", _spec("case: 1\ncontrollers: [ltasmc]\nseeds: 100000000\n"), 2,
      "seeds = 100000000; allowed: at most 100,000 seeds"),

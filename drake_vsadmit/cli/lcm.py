@@ -9,6 +9,7 @@ from pathlib import Path
 
 from drake_vsadmit.cli.arguments import POSITIVE, Subparsers
 from drake_vsadmit.config import CONTROLLERS, Config, resolve_config
+from drake_vsadmit.config.lcm import check_lcm_url
 from drake_vsadmit.files.lock import FolderLock
 
 
@@ -57,6 +58,8 @@ def _config(args: argparse.Namespace) -> Config:
         changes["controller"] = args.controller
     if args.duration is not None:
         changes["simulation.duration_s"] = float(args.duration)
+    if args.lcm_url is not None:
+        check_lcm_url("--lcm-url", args.lcm_url)
     return resolve_config(args.case, changes, args.set or [])
 
 

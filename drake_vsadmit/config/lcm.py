@@ -7,6 +7,17 @@ from dataclasses import dataclass
 
 from drake_vsadmit.config.checks import nonnegative, positive, require
 
+#: The providers of LCM's URLs (provider://address?options); LCM takes any other string without a word and
+#: then hears nothing, so that the two processes wait for each other until their start timeout.
+LCM_PROVIDERS = ("udpm", "mpudpm", "memq", "file", "tcpq")
+
+
+def check_lcm_url(name: str, url: str) -> None:
+    """ConfigError naming ``name`` unless ``url`` is of one of LCM_PROVIDERS."""
+    provider = url.split("://", 1)[0] if isinstance(url, str) and "://" in url else None
+    allowed = f"an LCM URL, provider://address with a provider of {list(LCM_PROVIDERS)}"
+    require(provider in LCM_PROVIDERS, name, url, allowed)
+
 
 @dataclass
 class LcmConfig:
@@ -37,6 +48,7 @@ class LcmConfig:
         for name in ("url", "status_channel", "command_channel", "wrench_channel", "features_channel"):
             value = getattr(self, name)
             require(isinstance(value, str) and bool(value), f"lcm.{name}", value, "a non-empty string")
+        check_lcm_url("lcm.url", self.url)
         channels = [self.status_channel, self.command_channel, self.wrench_channel, self.features_channel]
         require(len(set(channels)) == 4, "lcm.*_channel", channels, "four different channel names")
         for name in ("command_expiry_s", "command_wait_s", "start_timeout_s", "peer_timeout_s"):

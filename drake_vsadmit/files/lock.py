@@ -60,8 +60,29 @@ class FolderLock:
     def held(self) -> bool:
         return self._fd is not None
 
+    def _check_ancestors(self) -> None:
+        """A folder inside one another command holds (a run into a paper's results) is refused too: probe each
+        ancestor's lock with a non-blocking flock of our own, let go at once."""
+        for folder in self.folder.resolve().parents:
+            path = folder / LOCK_FILE
+            try:
+                fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
+            except OSError:
+                continue
+            try:
+                fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except OSError:
+                raise FolderLockedError(
+                    f"the output folder {str(self.folder)!r} is inside {str(folder)!r}, which is in use by "
+                    f"{_holder(path)}; wait for it to finish, stop it, or choose another --out"
+                ) from None
+            finally:
+                os.close(fd)
+
     def acquire(self) -> FolderLock:
-        """Take the lock (creating the folder), or raise FolderLockedError naming the holder."""
+        """Take the lock (creating the folder), or raise FolderLockedError naming the holder (of it or of a
+        folder it is in)."""
+        self._check_ancestors()
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
         except OSError as e:

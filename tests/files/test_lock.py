@@ -89,3 +89,16 @@ def test_release_is_idempotent_and_reacquire_works(tmp_path):
     lock.release()
     with FolderLock(tmp_path) as again:
         assert again.held
+
+
+def test_a_folder_inside_a_held_one_is_refused(tmp_path):
+    proc = _holder(tmp_path / "results")
+    try:
+        with pytest.raises(FolderLockedError) as e:
+            FolderLock(tmp_path / "results" / "case1" / "ltasmc").acquire()
+        assert f"is inside {str(tmp_path / 'results')!r}, which is in use by PID {proc.pid}" in str(e.value)
+    finally:
+        proc.kill()
+        proc.wait()
+    with FolderLock(tmp_path / "results" / "case1" / "ltasmc"):  # the holder is gone: its stale file is no lock
+        pass
