@@ -123,7 +123,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     report_path = output_file(_report_path(args), "--report")
     specs = paper_runs(seeds=args.seeds, duration_s=args.duration)
     with FolderLock(output_folder(out, "--out")):
-        print(f"vsadmit paper: {len(specs)} runs on {args.workers or 'all'} worker processes", flush=True)
+        print(f"vsadmit paper: {len(specs)} runs", flush=True)
         progress = lambda m: print(m, flush=True)  # noqa: E731
         outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot, progress=progress)
         save_outcomes(outcomes, runs_file)

@@ -47,11 +47,12 @@ def add_sweep_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from drake_vsadmit.running.sweep import make_executor, run_sweep  # noqa: PLC0415
+    from drake_vsadmit.running.batch import make_executor  # noqa: PLC0415
+    from drake_vsadmit.running.sweep import run_sweep  # noqa: PLC0415
 
     executor = make_executor(workers=args.workers, dask_scheduler=args.dask_scheduler, dask_local=args.dask_local)
     out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.spec).stem
-    result = run_sweep(Path(args.spec), out, executor=executor, save_timeseries=args.save_timeseries, plot=False)
+    result = run_sweep(Path(args.spec), out, executor=executor, save_timeseries=args.save_timeseries)
     if not args.no_plot:
         from drake_vsadmit.reports.sweep_figures import write_sweep_figures  # noqa: PLC0415
 

@@ -1,4 +1,5 @@
-"""Batches of runs: the paper's run matrix, parallel execution over processes, and the runs grouped for the report.
+"""The paper's run matrix (``vsadmit paper``, ``compare``), run on the batch engine, and the runs grouped for the
+report.
 
 Each run is independent and deterministic for its configuration (every random draw comes from its seed),
 so running in parallel changes nothing but the wall time.
@@ -6,18 +7,16 @@ so running in parallel changes nothing but the wall time.
 
 from __future__ import annotations
 
-import concurrent.futures
 import json
 import math
-import os
-import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from drake_vsadmit.config import Config, ConfigError, case_path, load_config, replace
+from drake_vsadmit.config import Config, ConfigError, case_path, dump_config, load_config, replace
 from drake_vsadmit.files.atomic import json_safe, write_json_atomic
-from drake_vsadmit.files.process import die_with_parent
-from drake_vsadmit.running.run_folder import run_case, write_stability
+from drake_vsadmit.running.batch import Executor, finished_ok, make_executor, run_batch
+from drake_vsadmit.running.run_folder import STABILITY_FILE, load_metrics, run_case, write_stability
 
 #: Fields whose Case 3 values (cases/case3.yaml, docs/modelling.md, 'Noise levels') are switched on in Case 1 as a
 #: control experiment: the pixel and force noise, nothing else.
@@ -122,23 +121,32 @@ def paper_runs(seeds: int = 10, duration_s: float | None = None) -> list[RunSpec
     return specs
 
 
+def run_folder_of(spec: RunSpec, out_root: Path | None) -> Path | None:
+    """The folder of a run under ``out_root`` (``group/controller[/seedN]``), or None: a run that does not save
+    its time series has none."""
+    if out_root is None or not spec.save_timeseries:
+        return None
+    out_dir = Path(out_root) / spec.group / spec.controller
+    return out_dir / f"seed{spec.seed}" if spec.seed else out_dir
+
+
+def _makes_stability(spec: RunSpec) -> bool:
+    return spec.controller == "ltasmc" and spec.seed == 0
+
+
 def execute(spec: RunSpec, out_root: Path | None, plot: bool = True, stability: bool = True) -> RunOutcome:
     """Run one spec (in this process); write its folder under out_root if it saves its time series."""
     config = spec.config()
-    out_dir = None
-    if out_root is not None and spec.save_timeseries:
-        out_dir = Path(out_root) / spec.group / spec.controller
-        if spec.seed:
-            out_dir = out_dir / f"seed{spec.seed}"
+    out_dir = run_folder_of(spec, out_root)
     try:
-        # A batch owns its run folders: a rerun of the batch replaces them.
+        # A batch owns its run folders: a rerun of the batch replaces those it runs again.
         record = run_case(config, out_dir, plot=plot and out_dir is not None, tag=spec.name, overwrite=True)
     except Exception as e:  # reported, not hidden: the report says which run failed and why
         return RunOutcome(spec, {}, out_dir, error=f"{type(e).__name__}: {e}")
     if not record.ok:  # its folder holds what it computed up to the failure
         return RunOutcome(spec, record.metrics, out_dir, error=record.failure_message)
     report = None
-    if stability and spec.controller == "ltasmc" and spec.seed == 0:
+    if stability and _makes_stability(spec):
         from drake_vsadmit.analysis.stability import stability_report  # noqa: PLC0415
 
         report = json_safe(stability_report(record.timeseries, config).to_dict())
@@ -147,27 +155,25 @@ def execute(spec: RunSpec, out_root: Path | None, plot: bool = True, stability: 
     return RunOutcome(spec, record.metrics, out_dir, stability=report)
 
 
-def _execute_star(args: tuple) -> RunOutcome:
-    return execute(*args)
+def finished_outcome(spec: RunSpec, out_root: Path | None) -> RunOutcome | None:
+    """The outcome of a run that an earlier batch into ``out_root`` finished, read from its folder (the resume
+    rule, :func:`~drake_vsadmit.running.batch.finished_ok`, with its stability.json where it makes one); None:
+    the run is to be run.  Runs without a folder always run."""
+    folder = run_folder_of(spec, out_root)
+    required = (STABILITY_FILE,) if _makes_stability(spec) else ()
+    if folder is None or not finished_ok(folder, dump_config(spec.config()), required):
+        return None
+    try:
+        stability = json.loads((folder / STABILITY_FILE).read_text()) if required else None
+    except (OSError, ValueError):  # a corrupt stability.json: run it again
+        return None
+    return RunOutcome(spec, load_metrics(folder), folder, stability=stability)
 
 
-def _warm_up() -> None:
-    """Import what every run needs, once per process: pydrake, the compiled kernels, the plots.  Done in the
-    parent before the pool starts (forked workers inherit it) and again as each worker's initializer (a no-op
-    when inherited)."""
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import drake_vsadmit.analysis.plots  # noqa: F401, PLC0415
-    import drake_vsadmit.analysis.stability  # noqa: F401, PLC0415
-    import drake_vsadmit.model.kernels  # noqa: F401, PLC0415
-    import drake_vsadmit.running.simulate  # noqa: F401, PLC0415
-
-
-def _start_worker(parent_pid: int) -> None:
-    """A pool worker: it ends with the process that started it (even a SIGKILLed one), and warms up."""
-    die_with_parent(parent_pid)
-    _warm_up()
+def _execute_task(task: tuple[int, RunSpec, Path | None, bool]) -> RunOutcome:
+    """What a worker runs (module level: the spawned workers import it by name)."""
+    _, spec, out_root, plot = task
+    return execute(spec, out_root, plot)
 
 
 def expected_cost(spec: RunSpec) -> float:
@@ -177,81 +183,37 @@ def expected_cost(spec: RunSpec) -> float:
     return float(duration) * (1.4 if spec.save_timeseries else 1.0)
 
 
-def _progress_bar(total: int, costs: list[float], show: bool | None):
-    """The tqdm bar of run_all: runs done, failures and the time left from the costs still to run."""
-    from tqdm import tqdm  # noqa: PLC0415
-
-    bar = tqdm(
-        total=total,
-        unit="run",
-        disable=(None if show is None else not show),  # None: shown on a terminal only
-        bar_format="{desc}{percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} runs [{elapsed}{postfix}]",
-        dynamic_ncols=True,
-    )
-    bar.all_cost, bar.done_cost, bar.failed = sum(costs), 0.0, 0
-    return bar
-
-
-def _advance(bar, cost: float, failed: bool, started: float) -> None:
-    bar.done_cost += cost
-    bar.failed += bool(failed)
-    elapsed = time.perf_counter() - started
-    left = elapsed * (bar.all_cost - bar.done_cost) / bar.done_cost if bar.done_cost > 0 else float("nan")
-    bar.set_postfix_str(f"{bar.failed} failed, ~{_minutes(left)} left", refresh=False)
-    bar.update(1)
-
-
-def _minutes(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "?"
-    return f"{int(seconds // 60)}:{int(seconds % 60):02d}"
-
-
 def run_all(
     specs: list[RunSpec],
     out_root: Path | None,
     workers: int | None = None,
     plot: bool = True,
-    progress=print,
+    progress: Callable[[str], None] = print,
     bar: bool | None = None,
+    executor: Executor | None = None,
 ) -> list[RunOutcome]:
-    """Run specs in parallel over processes; results come back in the order of ``specs``.
+    """Run specs on the batch engine (:mod:`drake_vsadmit.running.batch`; default: ``workers`` spawned
+    processes, all cores unless given); results come back in the order of ``specs``.
 
-    The worker processes live for the whole batch (each imports pydrake and loads the compiled kernels once)
-    and take the runs longest first (:func:`expected_cost`), so that the last runs to finish are short ones.
-    A tqdm bar (on stderr; ``bar=None``: only on a terminal) shows runs done, failures and the time left;
-    ``progress`` gets one line per finished run, written above the bar.
+    A run whose folder under ``out_root`` an earlier batch finished is read back, not run
+    (:func:`finished_outcome`).  The others start longest first (:func:`expected_cost`), so that the last runs to
+    finish are short ones.  The engine's bar (on stderr; ``bar=None``: only on a terminal) shows runs done,
+    failures and the time left; ``progress`` gets a line on what is to run and one per finished run, above it.
     """
-    workers = workers or max(1, os.cpu_count() or 1)
-    costs = [expected_cost(s) for s in specs]
-    order = sorted(range(len(specs)), key=lambda i: -costs[i])  # stable: equal costs keep their order
-    outcomes: list[RunOutcome | None] = [None] * len(specs)
-    started = time.perf_counter()
-    progress_bar = _progress_bar(len(specs), costs, bar)
+    executor = executor or make_executor(workers)
+    outcomes: list[RunOutcome | None] = [finished_outcome(s, out_root) for s in specs]
+    tasks = [(i, s, out_root, plot) for i, s in enumerate(specs) if outcomes[i] is None]
+    progress(f"{len(specs) - len(tasks)} runs already finished, {len(tasks)} to run on {executor.description}")
 
-    def finished(done: int, i: int) -> None:
-        outcome = outcomes[i]
-        _advance(progress_bar, costs[i], outcome.error is not None, started)
-        with progress_bar.external_write_mode():
-            progress(f"[{done}/{len(specs)}] {specs[i].name}" + (f"  FAILED: {outcome.error}" if outcome.error else ""))
+    def on_result(task: tuple[int, RunSpec, Path | None, bool], out: object) -> tuple[bool, str]:
+        i, spec = task[0], task[1]
+        if isinstance(out, BaseException):  # lost with its worker
+            out = RunOutcome(spec, {}, run_folder_of(spec, out_root), error=f"{type(out).__name__}: {out}")
+        outcomes[i] = out
+        return out.error is not None, spec.name + (f"  FAILED: {out.error}" if out.error else "")
 
-    _warm_up()
-    try:
-        if workers == 1:
-            for done, i in enumerate(order, start=1):
-                outcomes[i] = execute(specs[i], out_root, plot)
-                finished(done, i)
-            return outcomes  # type: ignore[return-value]
-        with concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers, initializer=_start_worker, initargs=(os.getpid(),)
-        ) as pool:
-            futures = {pool.submit(_execute_star, (specs[i], out_root, plot)): i for i in order}
-            for done, fut in enumerate(concurrent.futures.as_completed(futures), start=1):
-                i = futures[fut]
-                outcomes[i] = fut.result()
-                finished(done, i)
-    finally:
-        progress_bar.close()
+    run_batch(tasks, _execute_task, executor, on_result, costs=[expected_cost(t[1]) for t in tasks], bar=bar,
+              log=progress)  # fmt: skip
     return outcomes  # type: ignore[return-value]
 
 

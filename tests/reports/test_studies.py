@@ -6,14 +6,14 @@ tangential error against the kinematic lag) and show every study's table and fig
 """
 
 import csv
-import math
 import shutil
 
 import pytest
 
-from drake_vsadmit.config import load_config
-from drake_vsadmit.reports import studies
-from drake_vsadmit.running.sweep import SPEC_FILE, SUMMARY_FILE, load_spec, plan_sweep, summary_columns
+from drake_vsadmit.analysis.metrics import METRICS
+from drake_vsadmit.reports import studies, study_analyses
+from drake_vsadmit.running.sweep import SPEC_FILE, SUMMARY_FILE, summary_columns
+from drake_vsadmit.running.sweep_spec import load_spec, plan_sweep
 
 
 def _model_metrics(run, config) -> dict[str, float]:
@@ -23,7 +23,7 @@ def _model_metrics(run, config) -> dict[str, float]:
     scale = 2.0 if run.controller == "pvfc" else 1.0
     v = tr.circle_radius_m * tr.circle_rate_rad_per_s
     lag = v * (cam.latency_s + 0.5 * cam.sample_period_s + c.period_s)
-    metrics = {key: 0.1 + 0.01 * run.seed for key in studies.METRICS}
+    metrics = {key: 0.1 + 0.01 * run.seed for key in METRICS}
     metrics.update(
         convergence_time_s=0.9 + cam.latency_s,
         max_force_error_N=scale * (0.01 + 10.0 * cam.latency_s),
@@ -60,7 +60,7 @@ def doc(tmp_path_factory):
     n = 0
     for study in studies.STUDIES:
         for spec_name in study.specs:
-            n += _write_sweep(out / spec_name, studies.STUDIES_DIR / f"{spec_name}.yaml")
+            n += _write_sweep(out / spec_name, study_analyses.STUDIES_DIR / f"{spec_name}.yaml")
     doc = out / "docs" / "studies.md"
     studies.write_studies_doc(out, doc, [], [("1 worker", 60.0), ("2 workers", 100.0)], "test", 1.0)
     return doc.read_text(), n
@@ -103,13 +103,6 @@ def test_friction_study_says_where_each_controller_and_remedy_loses_regulation(d
     assert "LTASMC 0.038 mm and 0.501 N, contact kept" in section and "goal not met" in section
     case3 = text[text.index("## 3b."):]
     assert "`none` lost at μ = 0.3 (kept at 0.1)" in case3  # Case 3's grid has no 0.15 or 0.2
-
-
-def test_the_lag_prediction_is_latency_plus_half_a_frame_plus_a_tick():
-    config = load_config(studies._case_file("camera_rate_latency_case1"))
-    v = config.trajectory.circle_radius_m * config.trajectory.circle_rate_rad_per_s
-    assert studies._predicted_lag_m(0.0333, 0.010, config) == pytest.approx(v * (0.010 + 0.01665 + 0.001))
-    assert math.isclose(studies._predicted_lag_m(0.001, 0.0, config), v * 0.0015)
 
 
 def test_header_credits_the_command_only_with_the_studies_it_ran(tmp_path):

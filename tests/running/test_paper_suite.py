@@ -1,13 +1,17 @@
-"""experiments.run_all: the longest runs first, results in the order asked, one line per run, failures counted,
-worker processes that serve several runs each."""
+"""run_all: the longest runs first, results in the order asked, one line per run, failures counted; the same
+metrics on spawned workers as in this process; a rerun reads the finished runs back and runs the rest."""
 
-import multiprocessing
-import os
+import json
 
 import pytest
 
+from drake_vsadmit.files.atomic import json_safe
 from drake_vsadmit.running import paper_suite as experiments
 from drake_vsadmit.running.paper_suite import RunOutcome, RunSpec, expected_cost, run_all
+from drake_vsadmit.running.run_folder import METRICS_FILE
+
+#: Metrics that measure the machine, not the run.
+TIMING = ("wall_time_s", "realtime_factor")
 
 
 def _specs() -> list[RunSpec]:
@@ -39,21 +43,48 @@ def test_sequential_runs_go_longest_first_and_come_back_in_order(monkeypatch):
     outcomes = run_all(specs, None, workers=1, progress=lines.append, bar=False)
     assert started == ["b", "d", "c", "a"]
     assert [o.spec for o in outcomes] == specs
-    assert len(lines) == 4 and lines[0].startswith("[1/4] b/")
+    assert lines[0] == "0 runs already finished, 4 to run on this process"
+    assert len(lines) == 5 and lines[1].startswith("[1/4] b/")
     assert [line for line in lines if "FAILED" in line] == ["[2/4] d/ltasmc/seed2  FAILED: boom"]
 
 
-def _pid_outcome(spec, out_root, plot=True, stability=True):
-    return RunOutcome(spec, {"pid": os.getpid()}, None)
+def _run_metrics(outcome: RunOutcome) -> dict:
+    return {k: v for k, v in json_safe(outcome.metrics).items() if k not in TIMING}
 
 
-def test_worker_processes_serve_several_runs(monkeypatch):
-    """Two workers for six runs: each worker process runs more than one (forked workers see the patch)."""
-    if multiprocessing.get_start_method() != "fork":
-        pytest.skip("the patched execute reaches forked workers only")
-    monkeypatch.setattr(experiments, "execute", _pid_outcome)
-    specs = [RunSpec(f"g{i}", "case1", "ltasmc", duration_s=1.0 + i, save_timeseries=False) for i in range(6)]
-    outcomes = run_all(specs, None, workers=2, progress=lambda _: None, bar=False)
-    pids = [o.metrics["pid"] for o in outcomes]
-    assert os.getpid() not in pids
-    assert len(set(pids)) <= 2 and len(pids) == 6
+def _short(**kwargs) -> list[RunSpec]:
+    return [
+        RunSpec("g", "case1", "pvfc", duration_s=0.05, **kwargs),
+        RunSpec("g", "case1", "ltasmc", duration_s=0.05, **kwargs),
+        RunSpec("n", "case3", "asmc", seed=1, duration_s=0.05, save_timeseries=False),
+    ]
+
+
+def test_spawned_workers_give_the_metrics_of_this_process():
+    specs = _short()
+    here = run_all(specs, None, workers=1, progress=lambda _: None, bar=False)
+    pool = run_all(specs, None, workers=2, progress=lambda _: None, bar=False)
+    assert [o.error for o in pool] == [None] * 3
+    assert [_run_metrics(o) for o in pool] == [_run_metrics(o) for o in here]
+    assert pool[1].stability == here[1].stability is not None
+
+
+def test_a_rerun_reads_finished_runs_back_and_runs_failed_and_folderless_ones(tmp_path):
+    specs = _short()
+    first = run_all(specs, tmp_path, workers=1, plot=False, progress=lambda _: None, bar=False)
+    pvfc = tmp_path / "g" / "pvfc" / METRICS_FILE
+    metrics = json.loads(pvfc.read_text())
+    pvfc.write_text(json.dumps({**metrics, "status": "failed"}))  # as if that run had failed
+    kept = (tmp_path / "g" / "ltasmc" / METRICS_FILE).stat().st_mtime_ns
+    lines: list[str] = []
+    again = run_all(specs, tmp_path, workers=1, plot=False, progress=lines.append, bar=False)
+    assert lines[0] == "1 runs already finished, 2 to run on this process"
+    assert sorted(line.split("] ")[1] for line in lines[1:]) == ["g/pvfc/seed0", "n/asmc/seed1"]
+    assert (tmp_path / "g" / "ltasmc" / METRICS_FILE).stat().st_mtime_ns == kept  # not run again
+    assert json.loads(pvfc.read_text())["status"] == "ok"
+    assert [_run_metrics(o) for o in again] == [_run_metrics(o) for o in first]
+    assert again[1].stability == first[1].stability is not None  # read back from stability.json
+    changed = [RunSpec("g", "case1", "ltasmc", duration_s=0.1)]  # another configuration in that folder: run
+    lines.clear()
+    run_all(changed, tmp_path, workers=1, plot=False, progress=lines.append, bar=False)
+    assert lines[0] == "0 runs already finished, 1 to run on this process"

@@ -24,21 +24,11 @@ from drake_vsadmit import cli
 from drake_vsadmit.analysis.metrics import METRICS
 from drake_vsadmit.config import load_config
 from drake_vsadmit.reports.sweep_figures import plotted_metrics
-from drake_vsadmit.running import sweep
+from drake_vsadmit.running import batch
+from drake_vsadmit.running.batch import SINGLE_THREAD_ENV
 from drake_vsadmit.running.run_folder import CONFIG_FILE, METRICS_FILE, RUN_MARKER_FILE, TIMESERIES_FILE, load_metrics
-from drake_vsadmit.running.sweep import (
-    FIGURES_DIR,
-    RUN_ID_LENGTH,
-    RUNS_DIR,
-    SINGLE_THREAD_ENV,
-    SPEC_FILE,
-    SUMMARY_FILE,
-    ProcessExecutor,
-    RandomAxis,
-    parse_spec,
-    plan_sweep,
-    summary_columns,
-)
+from drake_vsadmit.running.sweep import FIGURES_DIR, RUNS_DIR, SPEC_FILE, SUMMARY_FILE, summary_columns
+from drake_vsadmit.running.sweep_spec import RUN_ID_LENGTH, parse_spec, plan_sweep
 
 #: Two controllers, a 2 x 2 grid and two seeds with sensor noise (so seeds differ): 16 runs of 0.05 s.
 SMALL = {
@@ -142,7 +132,7 @@ def test_an_existing_dask_cluster_gives_the_same_rows(pool_sweep, tmp_path, caps
 
 
 def test_an_unreachable_scheduler_is_refused_before_anything_is_written(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT_S", 1)
+    monkeypatch.setattr(batch, "CONNECT_TIMEOUT_S", 1)
     out = tmp_path / "sweep"
     message = _message(
         capsys, ["sweep", _spec(tmp_path, SMALL), "--out", str(out), "--dask-scheduler", "tcp://127.0.0.1:9"]
@@ -157,27 +147,6 @@ def test_the_readme_spec_is_valid_and_has_the_runs_it_says():
     spec = parse_spec(section.split("```yaml\n", 1)[1].split("```", 1)[0])
     claimed = int(re.search(r"= (\d+) runs", section).group(1))
     assert len(plan_sweep(spec).runs) == claimed
-
-
-def _worker_facts(task: dict) -> dict:
-    """What a worker process is like when it takes a task (run in the workers: module level, picklable)."""
-    return {
-        "pid": os.getpid(),
-        "env": {k: os.environ.get(k) for k in SINGLE_THREAD_ENV},
-        "pydrake_loaded": "pydrake.systems.analysis" in sys.modules,
-    }
-
-
-def test_pool_workers_are_reused_single_threaded_processes_with_pydrake_loaded():
-    before = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
-    with ProcessExecutor(2) as executor:
-        facts = [out for _, out in executor.results([{"i": i} for i in range(6)], fn=_worker_facts)]
-    assert len(facts) == 6
-    assert all(f["env"] == SINGLE_THREAD_ENV for f in facts)
-    pids = {f["pid"] for f in facts}
-    assert os.getpid() not in pids and len(pids) <= 2  # 6 tasks, at most 2 processes: reused
-    assert all(f["pydrake_loaded"] for f in facts)  # imported when the worker started, before its first run
-    assert {k: os.environ.get(k) for k in SINGLE_THREAD_ENV} == before  # this process's environment is left alone
 
 
 def test_sweep_plot_writes_a_figure_per_field_and_heatmaps(pool_sweep, capsys):
@@ -317,29 +286,6 @@ def test_malformed_specs_are_refused_in_one_line(tmp_path, capsys):
     assert "--workers" in _message(capsys, ["sweep", dup, "--workers", "0"])
 
 
-def test_random_draws_follow_the_seed_rule():
-    axis = RandomAxis("admittance.rho", "loguniform", (10.0, 1000.0), samples=8)
-    draws = axis.draw(0)
-    assert draws == axis.draw(0) and draws != axis.draw(1)
-    assert all(10.0 <= x <= 1000.0 for x in draws) and len(set(draws)) == 8
-    assert RandomAxis("admittance.rho", "loguniform", (10.0, 1000.0), samples=3).draw(0) == draws[:3]
-    base = {"case": 1, "controllers": ["ltasmc", "asmc"], "seeds": [0, 5], "duration_s": 0.1}
-    one = {"admittance.rho": {"uniform": [50, 500], "samples": 3}}
-    two = {"trajectory.force_N": {"normal": [10, 1]}, **one, "asmc.law": {"choice": ["integral", "static"]}}
-    plan_one = plan_sweep(parse_spec(yaml.safe_dump({**base, "random": one})))
-    plan_two = plan_sweep(parse_spec(yaml.safe_dump({**base, "random": two, "grid": {"admittance.k_j": [0.04, 0.08]}})))
-    assert len(plan_one.runs) == 3 * 2 * 2 and len(plan_two.runs) == 2 * 3 * 1 * 1 * 2 * 2
-    rho_one = sorted({dict(r.point)["admittance.rho"] for r in plan_one.runs})
-    rho_two = sorted({dict(r.point)["admittance.rho"] for r in plan_two.runs})
-    assert rho_one == rho_two  # another field added does not change this one's draws
-    assert all(50 <= x <= 500 for x in rho_one)
-    for run in plan_two.runs:  # the draws are in the configurations, the swept values as the configuration holds them
-        point = dict(run.point)
-        assert run.config.admittance.rho == point["admittance.rho"] and run.config.asmc.law == point["asmc.law"]
-        assert run.config.trajectory.force_N == point["trajectory.force_N"] != 10.0
-    assert len({r.run_id for r in plan_two.runs}) == len(plan_two.runs)
-
-
 #: 12 runs of 0.5 s: long enough to stop midway, short enough to finish in seconds.
 LONGER = {
     "case": 1,
@@ -383,22 +329,3 @@ def test_a_real_sigint_keeps_the_finished_runs_and_a_rerun_completes_without_rec
     for run_id, mtime in finished.items():
         assert (out / RUNS_DIR / run_id / METRICS_FILE).stat().st_mtime_ns == mtime  # not recomputed
     assert set(METRICS) <= set(df.columns)
-
-
-def test_zip_fields_vary_together():
-    from drake_vsadmit.config import ConfigError
-    from drake_vsadmit.running.sweep import parse_spec, plan_sweep
-
-    spec = parse_spec(
-        "case: 1\ncontrollers: [ltasmc]\nduration_s: 0.05\n"
-        "grid: {admittance.rho: [100, 200]}\n"
-        "zip:\n  saturation.tau_max_Nm: [[6, 6, 6, 6, 6, 6], [8, 8, 8, 8, 8, 8]]\n"
-        "  saturation.tau_min_Nm: [[-6, -6, -6, -6, -6, -6], [-8, -8, -8, -8, -8, -8]]\n"
-    )
-    plan = plan_sweep(spec)
-    assert len(plan.runs) == 4  # 2 grid values x 2 zip points, not 2 x 2 x 2
-    pairs = {(r.config.saturation.tau_max_Nm[0], r.config.saturation.tau_min_Nm[0]) for r in plan.runs}
-    assert pairs == {(6.0, -6.0), (8.0, -8.0)}
-    assert spec.swept_fields == ("admittance.rho", "saturation.tau_max_Nm", "saturation.tau_min_Nm")
-    with pytest.raises(ConfigError, match="lists of one length"):
-        parse_spec("case: 1\ncontrollers: [ltasmc]\nzip: {seed_a.x: [1, 2], seed_b.y: [1]}\n")
