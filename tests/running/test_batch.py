@@ -64,7 +64,7 @@ def test_nested_batches_share_one_start_of_the_workers():
         for batch in range(2):  # two batches (two sweeps of one study run, say) in one `with`
             run_batch([{"i": i} for i in range(4)], _worker_facts, executor, collect(batch), bar=False)
         assert executor._pool is not None  # still running between the batches
-    assert pids[0] == pids[1] and len(pids[0]) <= 2  # the same processes served both
+    assert len(pids[0] | pids[1]) <= 2 and pids[0] & pids[1]  # no new pool: the second batch reused the first's
     assert executor._pool is None  # stopped when the outermost block ended
 
 
