@@ -9,6 +9,7 @@ too (:data:`PATH_LAYOUT`, ...), once for both forms.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -19,7 +20,25 @@ from drake_vsadmit.model.feature_space import feature_space_pinv_solve
 
 if TYPE_CHECKING:
     from drake_vsadmit.config import TrajectoryConfig
-    from drake_vsadmit.model.robot import FeatureDynamics
+
+
+@dataclass
+class FeatureDynamics:
+    """Everything a feature-space controller needs at one instant (joint space n, features m = 2N).
+
+    M is the model's (possibly perturbed) inertia [kg m²]; Cv the Coriolis/centrifugal term C(q, v) v
+    [Nm]; tau_g the generalized gravity force (Drake's sign: M v̇ + C v = tau + tau_g); J_s the feature
+    Jacobian (m x n, px/rad) so that ṡ = J_s q̇; Jdot_s_v = J̇_s q̇ (px/s²); J_tip the translational
+    Jacobian of the contact point (3 x n); s_dot = J_s q̇.
+    """
+
+    M: np.ndarray
+    Cv: np.ndarray
+    tau_g: np.ndarray
+    J_s: np.ndarray
+    Jdot_s_v: np.ndarray
+    J_tip: np.ndarray
+    s_dot: np.ndarray
 
 
 class Layout:

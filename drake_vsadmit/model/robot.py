@@ -29,6 +29,7 @@ from drake_vsadmit.config import Config, ConfigError, RobotConfig, SurfaceConfig
 from drake_vsadmit.files import resources
 from drake_vsadmit.geometry.camera import PinholeIntrinsics
 from drake_vsadmit.model import kernels
+from drake_vsadmit.model.laws import FeatureDynamics
 
 #: The shipped URDF folder (the repository's ``urdf/``; in a wheel install, its package data).
 URDF_DIR = resources.urdf_dir()
@@ -245,25 +246,6 @@ def add_robot_and_surface(builder: DiagramBuilder, config: Config) -> RobotHandl
 
 # ----------------------------------------------------------------------------------------------------------
 # The controller's model
-
-
-@dataclass
-class FeatureDynamics:
-    """Everything a feature-space controller needs at one instant (joint space n, features m = 2N).
-
-    M is the model's (possibly perturbed) inertia [kg m²]; Cv the Coriolis/centrifugal term C(q, v) v
-    [Nm]; tau_g the generalized gravity force (Drake's sign: M v̇ + C v = tau + tau_g); J_s the feature
-    Jacobian (m x n, px/rad) so that ṡ = J_s q̇; Jdot_s_v = J̇_s q̇ (px/s²); J_tip the translational
-    Jacobian of the contact point (3 x n); s_dot = J_s q̇.
-    """
-
-    M: np.ndarray
-    Cv: np.ndarray
-    tau_g: np.ndarray
-    J_s: np.ndarray
-    Jdot_s_v: np.ndarray
-    J_tip: np.ndarray
-    s_dot: np.ndarray
 
 
 class ArmModel:

@@ -17,6 +17,7 @@ from drake_vsadmit.model.laws import (  # noqa: F401  (computed_torque: re-expor
     ADAPTIVE_LAWS,
     LAW_CODES,
     SLIDING_LAYOUT,
+    FeatureDynamics,
     computed_torque,
     feature_acceleration_command,
     gain_constants,
@@ -24,7 +25,7 @@ from drake_vsadmit.model.laws import (  # noqa: F401  (computed_torque: re-expor
     sliding_variable,
     update_gain,
 )
-from drake_vsadmit.model.robot import ArmModel, FeatureDynamics
+from drake_vsadmit.model.robot import ArmModel
 
 
 class LTASMC(LeafSystem):
