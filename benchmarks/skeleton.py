@@ -54,7 +54,7 @@ class Camera(LeafSystem):
 
 
 class Force(LeafSystem):
-    """ForceSensor: one update reads the four plant ports and writes F_meas, F_n, F_t."""
+    """ForceSensor: one update reads the four plant ports and writes F_meas, F_n, F_t, force_valid, f_t_meas_W."""
 
     def __init__(self, joint_index: int, body_index: int):
         super().__init__()
@@ -68,9 +68,10 @@ class Force(LeafSystem):
             "body_spatial_accelerations", AbstractValue.Make([SpatialAcceleration()])
         )
         self._groups = [self.DeclareDiscreteState(1) for _ in range(3)] + [self.DeclareDiscreteState(np.ones(1))]
-        for name, index in zip(("F_meas", "F_n", "F_t", "force_valid"), self._groups, strict=True):
+        self._groups.append(self.DeclareDiscreteState(3))
+        for name, index in zip(("F_meas", "F_n", "F_t", "force_valid", "f_t_meas_W"), self._groups, strict=True):
             self.DeclareStateOutputPort(name, index)
-        self._buf = np.zeros(1)
+        self._buf, self._buf3 = np.zeros(1), np.zeros(3)
         self.DeclarePeriodicDiscreteUpdateEvent(1e-3, 0.0, self._sample)
         self.DeclareInitializationDiscreteUpdateEvent(self._sample)
 
@@ -81,6 +82,7 @@ class Force(LeafSystem):
         self._accelerations.Eval(context)[self._body].get_coeffs()
         for index in self._groups[:3]:
             d.set_value(index, self._buf)
+        d.set_value(self._groups[4], self._buf3)
 
 
 class Desired(LeafSystem):
