@@ -10,7 +10,9 @@
   for a run that was lost with its worker.  A worker that dies fails only the runs in flight.
 - **One progress bar** (:class:`ProgressBar`, tqdm on stderr): runs done, failed, time left.
 - **One resume rule** (:func:`finished_ok`): a run whose folder's ``metrics.json`` says ``"status": "ok"``
-  for this very configuration is skipped; failed and missing runs are run again.
+  for this very configuration, written by this very code (the fingerprint of
+  :mod:`drake_vsadmit.files.code_version` in its marker), is skipped; failed, missing and other code's runs are
+  run again.
 - Ctrl-C, and SIGTERM (:func:`drake_vsadmit.files.process.sigterm_as_interrupt`), stop the workers at once; what
   finished is kept.
 """
@@ -33,7 +35,13 @@ from pathlib import Path
 from drake_vsadmit.config import ConfigError
 from drake_vsadmit.files.process import die_with_parent, sigterm_as_interrupt
 from drake_vsadmit.running.dask_probe import check_dask_scheduler
-from drake_vsadmit.running.run_folder import CONFIG_FILE, METRICS_FILE, STATUS_OK, load_metrics
+from drake_vsadmit.running.run_folder import (
+    CONFIG_FILE,
+    METRICS_FILE,
+    STATUS_OK,
+    load_metrics,
+    written_by_this_code,
+)
 
 #: Environment of every worker process: one thread each (numpy's BLAS would otherwise start one per core).
 SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -52,8 +60,9 @@ Result = object
 
 def finished_ok(folder: Path | None, config_yaml: str | None = None, required: Iterable[str] = ()) -> bool:
     """Whether a run need not run again: its folder's metrics.json says ok, its config.yaml is ``config_yaml``
-    (when given: the folder holds this configuration's run, not another's) and the ``required`` files are
-    there.  A run without a folder, a failed one or a corrupt metrics.json runs again."""
+    (when given: the folder holds this configuration's run, not another's), the code that wrote it is the code
+    running now (the marker's fingerprint) and the ``required`` files are there.  A run without a folder, a
+    failed one, a corrupt metrics.json or one made by other code runs again."""
     if folder is None or not (Path(folder) / METRICS_FILE).is_file():
         return False
     folder = Path(folder)
@@ -61,6 +70,8 @@ def finished_ok(folder: Path | None, config_yaml: str | None = None, required: I
         if load_metrics(folder).get("status") != STATUS_OK:
             return False
         if config_yaml is not None and (folder / CONFIG_FILE).read_text(encoding="utf-8") != config_yaml:
+            return False
+        if not written_by_this_code(folder):
             return False
     except (ConfigError, OSError, UnicodeDecodeError):
         return False

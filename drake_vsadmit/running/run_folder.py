@@ -30,6 +30,7 @@ import numpy as np
 
 from drake_vsadmit.config import Config, ConfigError, dump_config, load_config
 from drake_vsadmit.files.atomic import savez_atomic, write_json_atomic, write_text_atomic
+from drake_vsadmit.files.code_version import code_fingerprint
 from drake_vsadmit.files.lock import LOCK_FILE
 from drake_vsadmit.files.process import Terminated
 from drake_vsadmit.running.signals import TIMESERIES_KEYS
@@ -74,6 +75,8 @@ BUILD_SYSTEM = "build"
 #: Our own mark on every run folder (written first): what ``--overwrite`` needs to see before it removes anything.
 RUN_MARKER_FILE = ".vsadmit-run"
 RUN_MARKER = {"format": "drake_vsadmit run folder", "version": 1}
+#: The marker's key for the fingerprint of the code that wrote the folder (drake_vsadmit.files.code_version).
+CODE_KEY = "code"
 #: Figures of drake_vsadmit.analysis.plots.write_case_figures.
 FIGURE_FILES = (
     "fig4_image_errors_torques.png", "fig5_force.png", "image_plane.png", "position_errors.png",
@@ -86,6 +89,16 @@ RUN_FOLDER_FILES = (
 )  # fmt: skip
 #: Hidden files of ours that do not make a folder non-empty (the folder lock).
 _IGNORED_FILES = (LOCK_FILE,)
+
+
+def written_by_this_code(folder: Path) -> bool:
+    """Whether the folder's marker names the code running now (a folder of other code, or of no marker, does
+    not: its numbers may differ from what this code computes)."""
+    try:
+        marker = json.loads((Path(folder) / RUN_MARKER_FILE).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(marker, dict) and marker.get(CODE_KEY) == code_fingerprint()
 
 
 def is_run_folder(folder: Path) -> bool:
@@ -162,7 +175,7 @@ def write_run(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     # The marker first: a folder with any file of a run in it is recognisably ours.
-    write_json_atomic(out_dir / RUN_MARKER_FILE, RUN_MARKER)
+    write_json_atomic(out_dir / RUN_MARKER_FILE, {**RUN_MARKER, CODE_KEY: code_fingerprint()})
     write_text_atomic(out_dir / CONFIG_FILE, dump_config(config))
     if timeseries is not None:
         savez_atomic(out_dir / TIMESERIES_FILE, {k: timeseries[k] for k in TIMESERIES_KEYS})

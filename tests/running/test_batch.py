@@ -4,6 +4,7 @@ the progress bar's time left."""
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import re
@@ -21,7 +22,7 @@ from drake_vsadmit.running.batch import (
     make_executor,
     run_batch,
 )
-from drake_vsadmit.running.run_folder import METRICS_FILE, STABILITY_FILE, write_run
+from drake_vsadmit.running.run_folder import CODE_KEY, METRICS_FILE, RUN_MARKER_FILE, STABILITY_FILE, write_run
 
 
 def _worker_facts(task: dict) -> dict:
@@ -128,6 +129,13 @@ def test_the_resume_rule_skips_only_ok_runs_of_this_configuration(folder, tmp_pa
     (out / STABILITY_FILE).write_text("{}")
     assert finished_ok(out, config_yaml, required=(STABILITY_FILE,))
     assert not finished_ok(None) and not finished_ok(tmp_path / "missing")
+    marker = json.loads((out / RUN_MARKER_FILE).read_text())
+    (out / RUN_MARKER_FILE).write_text(json.dumps({**marker, CODE_KEY: "0" * 16}))
+    assert not finished_ok(out, config_yaml)  # made by other code: run again
+    (out / RUN_MARKER_FILE).unlink()
+    assert not finished_ok(out, config_yaml)  # no marker: which code made it is unknown
+    (out / RUN_MARKER_FILE).write_text(json.dumps(marker))
+    assert finished_ok(out, config_yaml)
     (out / METRICS_FILE).write_text('{"status": "failed"}')
     assert not finished_ok(out)  # failed: run again
     (out / METRICS_FILE).write_text('{"status": "ok"')
