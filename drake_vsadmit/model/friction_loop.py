@@ -1,11 +1,11 @@
 """Why friction breaks the paper's force regulation: the closed-loop tip compliance and the friction loop.
 
-Plain maths (docs/modelling.md, "Friction: the mechanism"); :mod:`drake_vsadmit.analysis.friction_loop` evaluates it
-at the task's poses.  All three controllers are computed-torque laws that cancel the measured *normal* contact
-force and close a PD on the features.  Against a force f on the tool tip that the law does not cancel, the arm
-settles where the PD balances it: with the controller's model M̂ and the PD's stiffness κ (λφ for LTASMC and
-ASMC, whose adaptive gain stays tiny under the leakage law; K_pv for PVFC), M̂ q̈_cmd = -J_tipᵀ f at rest and
-q̈_cmd = -κ δq, so δq = M̂⁻¹ J_tipᵀ f / κ and the tip moves by
+Plain maths (docs/modelling.md, "Friction: the mechanism"); :mod:`drake_vsadmit.analysis.friction_prediction`
+evaluates it at the task's poses.  All three controllers are computed-torque laws that cancel the measured *normal*
+contact force and close a PD on the features.  Against a force f on the tool tip that the law does not cancel, the
+arm settles where the PD balances it: with the controller's model M̂ and the PD's stiffness κ (λφ for LTASMC and
+ASMC, whose adaptive gain stays tiny under the leakage law; K_pv for PVFC), M̂ q̈_cmd = -J_tipᵀ f at rest and q̈_cmd
+= -κ δq, so δq = M̂⁻¹ J_tipᵀ f / κ and the tip moves by
 
     δp = C f,   C = J_tip M̂⁻¹ J_tipᵀ / κ   [m/N]   (the inverse of κ times the tip's operational-space inertia).
 

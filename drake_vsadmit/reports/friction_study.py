@@ -1,5 +1,5 @@
 """Study 3, friction while polishing (docs/studies.md): where the paper's law loses the force, set beside what the
-friction loop predicts (:mod:`drake_vsadmit.analysis.friction_loop`), and what the remedies of
+friction loop predicts (:mod:`drake_vsadmit.analysis.friction_prediction`), and what the remedies of
 ``control.friction_compensation`` (our extension) reach.
 
 The sweeps: ``studies/friction_fine.yaml`` (the paper's law, μ from 0 to 0.3 and 0.5, Case 1),
@@ -14,7 +14,7 @@ import math
 import os
 from pathlib import Path
 
-from drake_vsadmit.analysis.friction_loop import FrictionLoop, friction_loop
+from drake_vsadmit.analysis.friction_prediction import FrictionLoop, friction_loop
 from drake_vsadmit.config import CONTROLLERS, FRICTION_COMPENSATIONS, case_path, load_config, replace
 from drake_vsadmit.files.atomic import write_atomic
 
@@ -219,7 +219,7 @@ def analyze_friction(data: dict[str, Rows], fig_dir: Path) -> str:
     case1 = data.get(CASE1, [])
     loops = _predictions(_controllers(fine + case1) or ["ltasmc", "asmc", "pvfc"])
     parts = [
-        "**What the model predicts** (`python -m drake_vsadmit.analysis.friction_loop`; the mechanism in "
+        "**What the model predicts** (`python -m drake_vsadmit.analysis.friction_prediction`; the mechanism in "
         "[modelling.md](modelling.md#friction-why-the-papers-law-loses-the-force-and-our-remedies)): the tip "
         "compliance of each controller's feature PD at the circle's poses, the loop gain friction closes through "
         "the surface, the μ* at which the force loop around it goes unstable, and the errors below it.\n",

@@ -1,6 +1,6 @@
 """The friction loop of :mod:`drake_vsadmit.model.friction_loop` evaluated at the task's poses, per controller.
 
-``python -m drake_vsadmit.analysis.friction_loop [--case 1]`` prints it.  The poses are the circle's (eq. 53), the
+``python -m drake_vsadmit.analysis.friction_prediction [--case 1]`` prints it.  The poses are the circle's (eq. 53), the
 tip pressed F_d / K_e below the plane with the tool orientation of q(0), by inverse kinematics on the
 controller's own model (its M̂ is the one that sets the compliance).
 """
