@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from drake_vsadmit.cli.arguments import WORKERS, Subparsers
 from drake_vsadmit.cli.exit_codes import EXIT_BAD_INPUT
 from drake_vsadmit.cli.outputs import output_file, output_folder
 from drake_vsadmit.config import ConfigError
+from drake_vsadmit.files.lock import FolderLock
 
 
 def add_sweep_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
@@ -136,12 +138,14 @@ def cmd_studies(args: argparse.Namespace) -> int:
         _has_study_results(out, STUDIES)
     else:
         output_folder(out, "--out")
-    runs = [] if args.doc_only else run_studies(out, names=args.only, workers=args.workers)
-    if not args.doc_only and (not args.only or "pixels" in args.only):
-        record_camera_video(out)
-    scaling = [] if args.doc_only or args.no_scaling else measure_scaling(out)
-    command = "vsadmit studies " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["studies"] else "vsadmit studies"
-    doc = write_studies_doc(out, Path(args.doc), runs, scaling, command.strip(), time.perf_counter() - start)
+    # One `vsadmit studies` writes a studies folder at a time (its sweeps lock their own folders inside it).
+    with contextlib.nullcontext() if args.doc_only else FolderLock(out):
+        runs = [] if args.doc_only else run_studies(out, names=args.only, workers=args.workers)
+        if not args.doc_only and (not args.only or "pixels" in args.only):
+            record_camera_video(out)
+        scaling = [] if args.doc_only or args.no_scaling else measure_scaling(out)
+        command = "vsadmit studies " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["studies"] else "vsadmit studies"
+        doc = write_studies_doc(out, Path(args.doc), runs, scaling, command.strip(), time.perf_counter() - start)
     failed = sum(r.failed for r in runs)
     print(f"wrote {doc} ({time.perf_counter() - start:.0f} s; {sum(r.runs for r in runs)} runs, {failed} failed)")
     return 0

@@ -27,6 +27,10 @@ from pathlib import Path
 #: The lock file of an output folder (hidden; an output folder's emptiness check ignores it).
 LOCK_FILE = ".vsadmit.lock"
 
+#: The folders this process holds: a folder inside one of them is this command's own (the studies' sweeps
+#: inside the studies' folder), not another writer's.
+_HELD_HERE: set[Path] = set()
+
 
 class FolderError(Exception):
     """An output folder that cannot be used (locked, not writable, a file); the message is one line naming
@@ -64,6 +68,8 @@ class FolderLock:
         """A folder inside one another command holds (a run into a paper's results) is refused too: probe each
         ancestor's lock with a non-blocking flock of our own, let go at once."""
         for folder in self.folder.resolve().parents:
+            if folder in _HELD_HERE:
+                continue
             path = folder / LOCK_FILE
             try:
                 fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
@@ -115,6 +121,7 @@ class FolderLock:
             os.ftruncate(fd, 0)
             os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
             self._fd = fd
+            _HELD_HERE.add(self.folder.resolve())
             return self
         raise FolderLockedError(f"the output folder {str(self.folder)!r}: its lock file keeps changing")
 
@@ -126,6 +133,7 @@ class FolderLock:
             self.path.unlink()  # while still holding it: whoever opens it next opens a new file
         os.close(self._fd)
         self._fd = None
+        _HELD_HERE.discard(self.folder.resolve())
 
     def __enter__(self) -> FolderLock:
         return self.acquire()

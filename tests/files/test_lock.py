@@ -102,3 +102,27 @@ def test_a_folder_inside_a_held_one_is_refused(tmp_path):
         proc.wait()
     with FolderLock(tmp_path / "results" / "case1" / "ltasmc"):  # the holder is gone: its stale file is no lock
         pass
+
+
+def test_a_folder_inside_one_this_process_holds_is_its_own(tmp_path):
+    # The studies hold their folder and their sweeps lock theirs inside it: the same command, not a second writer.
+    with FolderLock(tmp_path / "studies"), FolderLock(tmp_path / "studies" / "friction_fine") as inner:
+        assert inner.held
+    with FolderLock(tmp_path / "studies" / "friction_fine"):  # both released
+        pass
+
+
+def test_studies_into_a_folder_another_command_holds_is_refused(tmp_path):
+    proc = _holder(tmp_path / "studies")
+    try:
+        result = subprocess.run(
+            [sys.executable, "-m", "drake_vsadmit", "studies", "--out", str(tmp_path / "studies"), "--only",
+             "pixels", "--doc", str(tmp_path / "studies.md")],
+            capture_output=True, text=True, timeout=120, check=False,
+        )  # fmt: skip
+        assert result.returncode == 2, result.stderr
+        assert f"in use by PID {proc.pid}" in result.stderr and "Traceback" not in result.stderr
+        assert not (tmp_path / "studies.md").exists()
+    finally:
+        proc.kill()
+        proc.wait()
