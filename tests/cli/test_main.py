@@ -188,6 +188,29 @@ def test_the_workers_of_a_sigkilled_sweep_die_with_it(tmp_path):
     assert not alive
 
 
+def test_the_workers_of_a_sigkilled_dask_local_sweep_die_with_it(tmp_path):
+    """The same for --dask-local: Dask's worker processes watch their parent's pipe and exit when it closes."""
+    import psutil  # noqa: PLC0415
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("case: 1\ncontrollers: [ltasmc]\nduration_s: 5.0\nseeds: 4\n")
+    proc = subprocess.Popen([*VSADMIT, "sweep", str(spec), "--out", str(tmp_path / "s"), "--dask-local", "2",
+                             "--no-plot"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 120
+    workers: list = []
+    while time.monotonic() < deadline and len(workers) < 2:  # the cluster's two worker processes
+        time.sleep(0.2)
+        workers = [c for c in parent.children(recursive=True) if "resource_tracker" not in " ".join(c.cmdline())]
+    assert len(workers) >= 2
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    for p in alive:
+        p.kill()
+    assert not alive
+
+
 def test_a_sweep_into_a_folder_another_writer_holds_is_refused(tmp_path, capsys):
     from drake_vsadmit.files.lock import FolderLock  # noqa: PLC0415
 
