@@ -57,7 +57,8 @@ def test_sigterm_keeps_a_failed_record_and_a_second_writer_is_refused(tmp_path):
     assert metrics["failure"]["kind"] in ("KeyboardInterrupt", "Terminated")
     if (out / "timeseries.npz").is_file():
         t = np.load(out / "timeseries.npz")["t"]
-        assert t[-1] < 20.0 and metrics["sim_time_s"] < 20.0
+        # The signal can land after the simulation began but before its first logged row: then no row is kept.
+        assert (t.size == 0 or t[-1] < 20.0) and metrics["sim_time_s"] < 20.0
     assert not (out / LOCK_FILE).exists()  # released on the way out
 
 
