@@ -214,8 +214,8 @@ def run_cell_loop(proc: CellProcess, duration_s: float, lockstep: bool, ticks: C
             next_tick = wall0 + (k + 1) * T / rate
             if proc.links:  # keep forwarding the delayed messages
                 pump_until(proc.lcm, proc.commands, lambda: False, next_tick, links=proc.links)
-            elif next_tick > time.perf_counter():
-                time.sleep(next_tick - time.perf_counter())
+            else:  # one reading of the clock: a second one can already be past next_tick
+                time.sleep(max(0.0, next_tick - time.perf_counter()))
     _last_status(proc, last_frame, N * T, lockstep)
     return ticks
 
