@@ -167,40 +167,20 @@ def test_a_sweep_on_a_listener_that_is_not_dask_fails_in_seconds(tmp_path, monke
     assert not (tmp_path / "s" / "summary.csv").exists()
 
 
-def test_the_workers_of_a_sigkilled_sweep_die_with_it(tmp_path):
-    """SIGKILL gives a sweep no chance to stop its pool: its worker processes end on their own within seconds."""
+@pytest.mark.parametrize("executor", [["--workers", "2"], ["--dask-local", "2"]], ids=["pool", "dask-local"])
+def test_the_workers_of_a_sigkilled_sweep_die_with_it(tmp_path, executor):
+    """SIGKILL gives a sweep no chance to stop its workers: they end on their own within seconds (the pool's watch
+    their parent; Dask's watch the pipe of the process that spawned them)."""
     import psutil  # noqa: PLC0415
 
     spec = tmp_path / "spec.yaml"
     spec.write_text("case: 1\ncontrollers: [ltasmc]\nduration_s: 5.0\nseeds: 4\n")
-    proc = subprocess.Popen([*VSADMIT, "sweep", str(spec), "--out", str(tmp_path / "s"), "--workers", "2", "--no-plot"],
+    proc = subprocess.Popen([*VSADMIT, "sweep", str(spec), "--out", str(tmp_path / "s"), *executor, "--no-plot"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     parent = psutil.Process(proc.pid)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(parent.children()) < 2:  # the pool's workers (spawned on submit)
-        time.sleep(0.2)
-    workers = [c for c in parent.children(recursive=True) if "resource_tracker" not in " ".join(c.cmdline())]
-    assert len(workers) >= 2
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    _, alive = psutil.wait_procs(workers, timeout=10)
-    for p in alive:
-        p.kill()
-    assert not alive
-
-
-def test_the_workers_of_a_sigkilled_dask_local_sweep_die_with_it(tmp_path):
-    """The same for --dask-local: Dask's worker processes watch their parent's pipe and exit when it closes."""
-    import psutil  # noqa: PLC0415
-
-    spec = tmp_path / "spec.yaml"
-    spec.write_text("case: 1\ncontrollers: [ltasmc]\nduration_s: 5.0\nseeds: 4\n")
-    proc = subprocess.Popen([*VSADMIT, "sweep", str(spec), "--out", str(tmp_path / "s"), "--dask-local", "2",
-                             "--no-plot"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
-    parent = psutil.Process(proc.pid)
-    deadline = time.monotonic() + 120
     workers: list = []
-    while time.monotonic() < deadline and len(workers) < 2:  # the cluster's two worker processes
+    while time.monotonic() < deadline and len(workers) < 2:  # the two workers (the pool spawns them on submit)
         time.sleep(0.2)
         workers = [c for c in parent.children(recursive=True) if "resource_tracker" not in " ".join(c.cmdline())]
     assert len(workers) >= 2
