@@ -17,7 +17,7 @@ MODELLING = ROOT / "docs" / "modelling.md"
 CITATION = re.compile(r"modelling\.md,\s*((?:'[^'\n]+'(?:,\s*)?)+)")
 #: References to things outside the repository: notes a clone does not have, this machine's paths, the numbers of
 #: an issue tracker.
-OUTSIDE = re.compile(r"paper-notes|/work/|/tmp/bash_jobs|\bissues? #?\d+\b", re.IGNORECASE)
+OUTSIDE = re.compile(r"paper[-]notes|/work/|/tmp/bash_jobs|\bissues? #?\d+\b", re.IGNORECASE)
 SUFFIXES = {".py", ".md", ".yaml", ".ipynb", ".urdf", ".toml", ".c", ".cfg", ".txt"}
 
 
