@@ -16,7 +16,7 @@ from pydrake.math import RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.solvers import Solve
 
-from drake_vsadmit.config import CONTROLLERS, Config, case_path, load_config, replace
+from drake_vsadmit.config import CONTROLLERS, SURFACE_NORMAL_W, Config, case_path, load_config, replace
 from drake_vsadmit.geometry.trajectory import desired_tool_position
 from drake_vsadmit.model.friction_loop import (
     admittance_friction_polynomials,
@@ -99,7 +99,7 @@ def friction_loop(config: Config, controller: str, samples: int = 24) -> Frictio
     """The compliance, coupling, loop gain and critical μ of ``controller`` with ``config``'s gains and model."""
     model = ArmModel.from_config(config)
     qs, c_hats = circle_poses(config, model, samples)
-    n_W = np.array([0.0, 0.0, 1.0])
+    n_W = np.array(SURFACE_NORMAL_W)
     kappa = pd_stiffness_per_s2(config, controller)
     K_e = config.surface.stiffness_N_per_m
     F_d = config.trajectory.force_N

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_vsadmit.config import Config
+from drake_vsadmit.config import SURFACE_NORMAL_W, Config
 from drake_vsadmit.files.markdown import format_number, md_cell
 
 #: Window of the steady-state metrics [s]: after the t = 3 s transient has died out
@@ -226,7 +226,7 @@ def compute_metrics(
     e_pos = np.linalg.norm(ts["p_tool"] - ts["p_d"], axis=1)
     e_img = feature_rms_error_px(ts["s_true"], ts["s_d"])
     w = _window(t, steady_window)
-    n = np.array([0.0, 0.0, 1.0])
+    n = np.array(SURFACE_NORMAL_W)
     d = ts["p_tool"] - ts["p_d"]
     tangential = np.linalg.norm(d - np.outer(d @ n, n), axis=1)
     f_err = ts["F_n"] - ts["F_d"]

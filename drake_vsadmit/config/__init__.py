@@ -22,6 +22,7 @@ from drake_vsadmit.config.cell import (
     CAMERA_MODES,
     DEPTH_SOURCES,
     N_FEATURES,
+    SURFACE_NORMAL_W,
     CameraConfig,
     FaultsConfig,
     ForceSensorConfig,
@@ -56,6 +57,7 @@ from drake_vsadmit.config.names import CASE_NAME_PATTERN, CONTROLLERS, Controlle
 from drake_vsadmit.config.reference import FEATURE_MAPPINGS, AdmittanceConfig, TrajectoryConfig
 
 __all__ = [
+    "SURFACE_NORMAL_W",
     "ASMC_LAWS",
     "CAMERA_MODES",
     "CASES_DIR",

@@ -120,6 +120,11 @@ class CameraConfig:
                 )
 
 
+#: The polished plane's outward normal in the world frame: the surface is a horizontal box top (its height and
+#: extent are SurfaceConfig's), so the normal is a fact of the model, not a field.
+SURFACE_NORMAL_W = (0.0, 0.0, 1.0)
+
+
 @dataclass
 class SurfaceConfig:
     """The compliant plane (paper Section 5.1, eq. 16): a finite box patch whose top is the contact plane."""

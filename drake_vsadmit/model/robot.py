@@ -25,7 +25,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_vsadmit.config import Config, ConfigError, RobotConfig, SurfaceConfig
+from drake_vsadmit.config import SURFACE_NORMAL_W, Config, ConfigError, RobotConfig, SurfaceConfig
 from drake_vsadmit.files import resources
 from drake_vsadmit.geometry.camera import PinholeIntrinsics
 from drake_vsadmit.model import kernels
@@ -239,7 +239,7 @@ def add_robot_and_surface(builder: DiagramBuilder, config: Config) -> RobotHandl
         tool_body_index=int(tool.index()),
         tool_mass_kg=float(spatial_inertia.get_mass()),
         p_BoBcm_B=np.array(spatial_inertia.get_com()),
-        n_W=np.array([0.0, 0.0, 1.0]),
+        n_W=np.array(SURFACE_NORMAL_W),
         plane_height_m=float(config.surface.top_center_W_m[2]),
     )
 

@@ -27,7 +27,7 @@ import numpy as np
 from pydrake.systems.analysis import InitializeParams, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
-from drake_vsadmit.config import Config
+from drake_vsadmit.config import SURFACE_NORMAL_W, Config
 from drake_vsadmit.model.noise import COMMAND_LOSS_STREAM
 from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.running.lcm_cell import channels_of, fill_unknown
@@ -75,7 +75,7 @@ def build_control_process(config: Config, url: str | None = None) -> ControlProc
                           realtime_rate=config.simulation.simulator.target_realtime_rate or 1.0)  # fmt: skip
         channels, links = replace(channels, command=channels.command + RAW_SUFFIX), (link,)
     model = ArmModel.from_config(config)
-    n_W = np.array([0.0, 0.0, 1.0])  # the plane's normal: drake_vsadmit.model.robot.add_robot_and_surface's
+    n_W = np.array(SURFACE_NORMAL_W)
     adaptors = AddControlLcm(
         builder,
         lcm=lcm,
