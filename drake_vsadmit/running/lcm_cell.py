@@ -36,10 +36,10 @@ from drake_vsadmit.files.atomic import savez_atomic
 from drake_vsadmit.model.noise import STATUS_LOSS_STREAM
 from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.running.lcm_link import (
-    RAW_SUFFIX,
     Arrivals,
     FaultyLink,
     PeerGoneError,
+    faulty_channels,
     flush,
     make_bus,
     pump_until,
@@ -97,13 +97,10 @@ def build_cell_process(config: Config, url: str | None = None) -> CellProcess:
         adds_gravity=config.robot.driver_adds_gravity,
     )
     driver.set_name("driver")
-    channels, links = channels_of(config), ()
     f = config.faults
-    if f.status_drop_probability or f.status_delay_s:
-        link = FaultyLink(url or config.lcm.url, channels.status, drop_probability=f.status_drop_probability,
-                          delay_s=f.status_delay_s, seed=config.seed, stream=STATUS_LOSS_STREAM,
-                          realtime_rate=config.simulation.simulator.target_realtime_rate or 1.0)  # fmt: skip
-        channels, links = replace(channels, status=channels.status + RAW_SUFFIX), (link,)
+    channels, links = faulty_channels(config, url, channels_of(config), "status",
+                                      drop_probability=f.status_drop_probability, delay_s=f.status_delay_s,
+                                      stream=STATUS_LOSS_STREAM)  # fmt: skip
     adaptors = AddCellLcm(
         builder,
         measurements=cell.measurements,

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -32,10 +32,10 @@ from drake_vsadmit.model.noise import COMMAND_LOSS_STREAM
 from drake_vsadmit.model.robot import ArmModel
 from drake_vsadmit.running.lcm_cell import channels_of, fill_unknown
 from drake_vsadmit.running.lcm_link import (
-    RAW_SUFFIX,
     Arrivals,
     FaultyLink,
     PeerGoneError,
+    faulty_channels,
     flush,
     make_bus,
     pump_until,
@@ -67,13 +67,10 @@ def build_control_process(config: Config, url: str | None = None) -> ControlProc
     config.validate()
     builder = DiagramBuilder()
     lcm = make_bus(builder, config, url, "vsadmit control")
-    channels, links = channels_of(config), ()
     f = config.faults
-    if f.command_drop_probability or f.command_delay_s:
-        link = FaultyLink(url or config.lcm.url, channels.command, drop_probability=f.command_drop_probability,
-                          delay_s=f.command_delay_s, seed=config.seed, stream=COMMAND_LOSS_STREAM,
-                          realtime_rate=config.simulation.simulator.target_realtime_rate or 1.0)  # fmt: skip
-        channels, links = replace(channels, command=channels.command + RAW_SUFFIX), (link,)
+    channels, links = faulty_channels(config, url, channels_of(config), "command",
+                                      drop_probability=f.command_drop_probability, delay_s=f.command_delay_s,
+                                      stream=COMMAND_LOSS_STREAM)  # fmt: skip
     model = ArmModel.from_config(config)
     n_W = np.array(SURFACE_NORMAL_W)
     adaptors = AddControlLcm(

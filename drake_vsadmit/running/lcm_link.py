@@ -9,6 +9,7 @@ real-time figures are computed from.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections import deque
@@ -159,3 +160,16 @@ def pump_until(
             lcm.HandleSubscriptions(1)
         else:
             time.sleep(poll_s)
+
+
+def faulty_channels(config: Config, url: str | None, channels: object, field: str, *, drop_probability: float,
+                    delay_s: float, stream: int) -> tuple:
+    """``channels`` with its ``field`` channel sent through a :class:`FaultyLink` when the faults ask for one
+    (the sender publishes on ``channel + RAW_SUFFIX``, the link republishes on ``channel``): (channels, links)."""
+    if not (drop_probability or delay_s):
+        return channels, ()
+    channel = getattr(channels, field)
+    link = FaultyLink(url or config.lcm.url, channel, drop_probability=drop_probability, delay_s=delay_s,
+                      seed=config.seed, stream=stream,
+                      realtime_rate=config.simulation.simulator.target_realtime_rate or 1.0)  # fmt: skip
+    return dataclasses.replace(channels, **{field: channel + RAW_SUFFIX}), (link,)
