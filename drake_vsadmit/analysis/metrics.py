@@ -61,7 +61,10 @@ METRICS: dict[str, Metric] = {
         Metric("torque_total_variation_Nm_per_s", "torque total variation", "Nm/s"),
         Metric("torque_power_above_50Hz_Nm2", "torque power above 50 Hz", "Nm²"),
         Metric("max_abs_torque_Nm", "max |τ| commanded", "Nm"),
-        Metric("saturated_fraction", "fraction of ticks saturated", "", "{:.3f}"),
+        Metric("saturated_time_s", "time with a joint's command saturated", "s", "{:.3f}"),
+        Metric("max_normal_force_N", "max F_n, whole run", "N"),
+        Metric("max_normal_force_time_s", "time of the max F_n", "s", "{:.3f}", on_tick=True),
+        Metric("mean_feature_age_s", "mean age of the features the controller used, steady window", "s", "{:.4f}"),
         Metric("steady_window_start_s", "steady window start", "s", "{:.3f}", on_tick=True),
         Metric("steady_window_end_s", "steady window end", "s", "{:.3f}", on_tick=True),
         Metric("joint_limit_margin_rad", "smallest distance to a joint limit", "rad", "{:.3f}"),
@@ -83,7 +86,7 @@ SUMMARY_METRICS = (
     "max_error_vs_reference_m",
     "torque_total_variation_Nm_per_s",
     "max_abs_torque_Nm",
-    "saturated_fraction",
+    "saturated_time_s",
     "final_force_error_N",
     "realtime_factor",
 )
@@ -145,10 +148,15 @@ def torque_total_variation(t: np.ndarray, tau: np.ndarray) -> float:
     return float(np.sum(np.abs(np.diff(tau, axis=0))) / (t[-1] - t[0]))
 
 
-def saturated_fraction(tau_cmd: np.ndarray, tau_min: np.ndarray, tau_max: np.ndarray) -> float:
-    """Fraction of control ticks at which at least one joint's command lies outside its bounds."""
+def saturated_time(t: np.ndarray, tau_cmd: np.ndarray, tau_min: np.ndarray, tau_max: np.ndarray) -> float:
+    """Time [s] during which at least one joint's command lies outside its bounds: each control tick with a
+    saturated command counts its interval to the next sample (the command is held over it; the last sample
+    counts the median interval)."""
+    if len(t) == 0:
+        return math.nan
     outside = np.any((tau_cmd > tau_max) | (tau_cmd < tau_min), axis=1)
-    return float(np.mean(outside)) if len(outside) else math.nan
+    dt = np.diff(t, append=t[-1] + (float(np.median(np.diff(t))) if len(t) > 1 else 0.0))
+    return float(np.sum(dt[outside]))
 
 
 def joint_limit_margin_rad(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
@@ -176,6 +184,7 @@ STEADY_METRICS = (
     "max_error_vs_reference_m",
     "rms_tangential_force_N",
     "min_normal_force_N",
+    "mean_feature_age_s",
     "torque_total_variation_Nm_per_s",
     "torque_power_above_50Hz_Nm2",
     "steady_window_start_s",
@@ -253,7 +262,12 @@ def compute_metrics(
         "contact_lost_s": contact_lost_time(t, ts["F_n"], config.trajectory.force_start_s),
         "torque_total_variation_Nm_per_s": torque_total_variation(t[w], ts["tau_cmd"][w]) if w.sum() > 1 else math.nan,
         "max_abs_torque_Nm": float(np.max(np.abs(ts["tau_cmd"]))),
-        "saturated_fraction": saturated_fraction(ts["tau_cmd"], lo, hi),
+        "saturated_time_s": saturated_time(t, ts["tau_cmd"], lo, hi),
+        "max_normal_force_N": float(np.max(ts["F_n"])),
+        "max_normal_force_time_s": float(t[int(np.argmax(ts["F_n"]))]),
+        # The age of what the controller acted on (the sensor's delivery rule), not latency + T_cam/2 + T_ctrl.
+        "mean_feature_age_s": float(np.mean(ts["feature_age_s"][w])) if "feature_age_s" in ts and w.any()
+        else math.nan,
         "final_force_error_N": float(abs(f_err[-1])),
         "force_convergence_time_s": force_convergence_time(
             t, ts["F_n"], ts["F_d"], config.trajectory.force_start_s, config.trajectory.force_N

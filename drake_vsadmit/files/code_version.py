@@ -14,6 +14,10 @@ from pathlib import Path
 #: The files whose bytes make the fingerprint: everything that computes or writes a result.  The shipped
 #: URDFs and case files are read into the configuration (config.yaml), which the resume rule compares apart.
 SOURCE_SUFFIXES = (".py", ".c", ".lcm")
+#: Top-level folders of the package that no run folder depends on: the reports read finished runs and write pages,
+#: the command line turns flags into the configuration (which config.yaml records).  A change there (a verdict's
+#: wording, a table) must not make a batch simulate again what it already has.
+NOT_IN_RESULTS = ("reports", "cli")
 
 
 def fingerprint_of(root: Path) -> str:
@@ -22,7 +26,12 @@ def fingerprint_of(root: Path) -> str:
     root = Path(root)
     digest = hashlib.sha256()
     files = sorted(
-        p for p in root.rglob("*") if p.suffix in SOURCE_SUFFIXES and p.is_file() and "__pycache__" not in p.parts
+        p
+        for p in root.rglob("*")
+        if p.suffix in SOURCE_SUFFIXES
+        and p.is_file()
+        and "__pycache__" not in p.parts
+        and p.relative_to(root).parts[0] not in NOT_IN_RESULTS
     )
     for path in files:
         digest.update(path.relative_to(root).as_posix().encode())

@@ -199,14 +199,14 @@ CLAIMS: tuple[Claim, ...] = (
         "Case 2",
         "Torques are bounded by the saturation and convergence is slower than in Case 1",
         checks=(
-            Bound("saturated_fraction", _runs("case2", L), bound=0.0, op=">"),
+            Bound("saturated_time_s", _runs("case2", L), bound=0.0, op=">"),
             FasterThan("convergence_time_s", ("case1", L), ("case2", L)),
         ),
         evidence=(
             Template(
-                "saturated fraction of ticks {sat}; convergence Case 2 {case2} s vs Case 1 {case1} s",
+                "saturated for {sat} s; convergence Case 2 {case2} s vs Case 1 {case1} s",
                 (
-                    ("sat", ("case2", L), "saturated_fraction"),
+                    ("sat", ("case2", L), "saturated_time_s"),
                     ("case2", ("case2", L), "convergence_time_s"),
                     ("case1", ("case1", L), "convergence_time_s"),
                 ),

@@ -47,7 +47,7 @@ TABLE_METRICS = (
     "torque_total_variation_Nm_per_s",
     "torque_power_above_50Hz_Nm2",
     "max_abs_torque_Nm",
-    "saturated_fraction",
+    "saturated_time_s",
     "joint_limit_margin_rad",
 )
 #: The steady window as the tables show it beside the metrics measured over it.

@@ -257,7 +257,7 @@ def analyze_torque(data: dict[str, Rows], fig_dir: Path) -> str:
     values = sorted({as_number(r["limit"]) for r in rows})
     labels = [f"±{v:g} Nm" if math.isfinite(v) else "none" for v in values]
     metrics = ("convergence_time_s", "convergence_time_x_s", "convergence_time_y_s", "convergence_time_z_s",
-               "saturated_fraction")
+               "saturated_time_s")
     table = _table(rows, "limit", values, labels, metrics)
     fig = _lines_figure(rows, "limit", values, labels, metrics[:1] + metrics[-1:], fig_dir / "torque_limit.png",
                         "torque limit", (False, False))

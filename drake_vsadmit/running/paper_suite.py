@@ -72,8 +72,12 @@ class RunOutcome:
     error: str | None = None
 
 
+#: When Case 1's force command steps on [s]: the force dropout is placed there, where the force changes (a dropout
+#: while the force is constant holds a reading equal to the true one and tests nothing).
+FORCE_STEP_S = Config().trajectory.force_start_s
 #: The faults of a real cell that ``vsadmit paper`` runs on Case 1 (docs/results.md, "Faults"): name -> changes.
-#: The windows lie in the steady window (the circle, from 5 s), where the metrics of the report are taken.
+#: The camera's faults and the weak joint act in the steady window (the circle, from 5 s), where the metrics of
+#: the report are taken; the force dropout falls on the force step.
 FAULT_SCENARIOS: dict[str, tuple[tuple[str, object], ...]] = {
     "none": (),
     "camera_drops": (("faults.camera_drop_probability", 0.2),),
@@ -81,11 +85,19 @@ FAULT_SCENARIOS: dict[str, tuple[tuple[str, object], ...]] = {
     "occlusion": (("faults.occlusions", [[2, 6.0, 3.0]]),),
     "force_bias": (("faults.force_bias_N", 0.5),),
     "force_drift": (("faults.force_drift_N_per_s", 0.05),),
-    "force_dropout": (("faults.force_dropouts_s", [[7.0, 0.5]]),),
+    "force_dropout": (("faults.force_dropouts_s", [[FORCE_STEP_S, 0.5]]),),
     "weak_joint": (("faults.joint_torque_scale", [1.0, 1.0, 0.7, 1.0, 1.0, 1.0]),),
 }
-#: Simulated time of the fault runs [s] (the steady window [5, 10] s; shorter than the paper's 20 s runs).
-FAULT_DURATION_S = 10.0
+#: Simulated time of the fault runs [s]: the paper's 20 s, so that the steady window [5, 20] s covers more than a
+#: full turn of the circle (12.6 s a turn at 0.5 rad/s) and a fault's effect is seen all round it.
+FAULT_DURATION_S = 20.0
+#: Force commands of the runs that show PVFC's tangential error moving with the force (Case 1's 10 N is the
+#: ``case1`` group): docs/results.md, the path-following claim.
+FORCE_COMMANDS_N = (5.0, 20.0)
+
+
+def force_group(force_N: float) -> str:
+    return f"case1_force{force_N:g}N"
 
 
 def fault_group(name: str) -> str:
@@ -114,6 +126,10 @@ def paper_runs(seeds: int = 10, duration_s: float | None = None) -> list[RunSpec
                 RunSpec("case1_noise", "case1", c, seed=seed, changes=noise,
                         duration_s=duration_s, save_timeseries=seed == 0)
             )  # fmt: skip
+    for force_N in FORCE_COMMANDS_N:
+        for c in PAPER_CONTROLLERS:
+            specs.append(RunSpec(force_group(force_N), "case1", c, changes=(("trajectory.force_N", force_N),),
+                                 duration_s=duration_s))  # fmt: skip
     fault_duration = FAULT_DURATION_S if duration_s is None else min(FAULT_DURATION_S, duration_s)
     for name, changes in FAULT_SCENARIOS.items():
         for c in PAPER_CONTROLLERS:

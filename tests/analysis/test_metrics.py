@@ -13,7 +13,7 @@ from drake_vsadmit.analysis.metrics import (
     feature_rms_error_px,
     force_convergence_time,
     joint_limit_margin_rad,
-    saturated_fraction,
+    saturated_time,
     settling_time,
     torque_power_above,
     torque_total_variation,
@@ -53,9 +53,11 @@ def test_total_variation_and_high_frequency_power_of_known_signals():
     assert torque_power_above(t, slow[:, None], 50.0) < 1e-12
 
 
-def test_saturated_fraction_counts_ticks_with_any_joint_outside():
-    tau = np.array([[0.0, 0.0], [9.0, 0.0], [0.0, -8.5], [8.0, -8.0]])
-    assert saturated_fraction(tau, np.full(2, -8.0), np.full(2, 8.0)) == pytest.approx(0.5)
+def test_saturated_time_counts_the_held_interval_of_ticks_with_any_joint_outside():
+    tau = np.array([[0.0, 0.0], [9.0, 0.0], [0.0, -8.5], [8.0, -8.0], [0.0, 9.0]])
+    t = np.array([0.0, 0.1, 0.3, 0.6, 1.0])
+    # Ticks 1 and 2 hold their saturated command for 0.2 s and 0.3 s; the last one for the median interval 0.25 s.
+    assert saturated_time(t, tau, np.full(2, -8.0), np.full(2, 8.0)) == pytest.approx(0.2 + 0.3 + 0.25)
 
 
 def test_force_convergence_time_after_the_command():
@@ -92,7 +94,12 @@ def test_compute_metrics_on_a_synthetic_run():
     assert m["max_tangential_error_m"] == pytest.approx(2e-5, rel=1e-3)  # the normal 0.5 mm is not counted
     assert m["max_error_vs_reference_m"] == 0.0
     assert m["max_force_error_N"] == pytest.approx(0.01) and m["rms_force_error_N"] == pytest.approx(0.01)
-    assert m["saturated_fraction"] == pytest.approx(100 / n)
+    assert m["saturated_time_s"] == pytest.approx(100 * T)
+    assert m["max_normal_force_N"] == pytest.approx(10.01) and m["max_normal_force_time_s"] == pytest.approx(3.0)
+    assert math.isnan(m["mean_feature_age_s"])  # no feature_age_s logged
+    ts["feature_age_s"] = np.where(t >= 12.5, 0.004, 0.002)
+    # Over the steady window [5, 20] s: its first half of samples are 2 ms old, the second half 4 ms.
+    assert compute_metrics(ts, config)["mean_feature_age_s"] == pytest.approx(0.003, rel=2e-3)
     assert m["max_abs_torque_Nm"] == 9.0
 
 

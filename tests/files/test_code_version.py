@@ -28,6 +28,20 @@ def test_the_fingerprint_follows_the_source_and_nothing_else(tmp_path):
     assert fingerprint_of(tree) not in (first, second)
 
 
+def test_the_reports_and_the_command_line_are_not_in_the_fingerprint(tmp_path):
+    tree = tmp_path / "pkg"
+    for sub in ("model", "reports", "cli"):
+        (tree / sub).mkdir(parents=True)
+        (tree / sub / "m.py").write_text("x = 1\n")
+    first = fingerprint_of(tree)
+    (tree / "reports" / "m.py").write_text("x = 2\n")  # a verdict's wording: no run depends on it
+    (tree / "cli" / "m.py").write_text("x = 2\n")
+    (tree / "cli" / "new.py").write_text("y = 1\n")
+    assert fingerprint_of(tree) == first
+    (tree / "model" / "m.py").write_text("x = 2\n")  # what a run computes
+    assert fingerprint_of(tree) != first
+
+
 def test_the_package_fingerprint_is_its_source_tree(tmp_path):
     copy = tmp_path / "drake_vsadmit"
     shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__", "*.so"))

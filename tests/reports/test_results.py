@@ -41,13 +41,13 @@ def test_a_new_claim_is_one_entry():
         "case2.saturates",
         "Case 2",
         "The torque saturates",
-        (Bound("saturated_fraction", (("case2", "ltasmc"),), bound=0.0, op=">"),),
-        (Template("saturated fraction {sat}", (("sat", ("case2", "ltasmc"), "saturated_fraction"),)),
-         Listing("saturated_fraction", (("case2", "ltasmc"),))),
+        (Bound("saturated_time_s", (("case2", "ltasmc"),), bound=0.0, op=">"),),
+        (Template("saturated for {sat} s", (("sat", ("case2", "ltasmc"), "saturated_time_s"),)),
+         Listing("saturated_time_s", (("case2", "ltasmc"),))),
     )  # fmt: skip
-    (v,) = verdicts([_outcome("case2", "ltasmc", saturated_fraction=0.25)], claims=(claim,))
+    (v,) = verdicts([_outcome("case2", "ltasmc", saturated_time_s=0.25)], claims=(claim,))
     assert (v.claim, v.where, v.verdict, v.evidence) == ("The torque saturates", "Case 2", "holds",
-                                                         "saturated fraction 0.25; LTASMC 0.25")  # fmt: skip
+                                                         "saturated for 0.25 s; LTASMC 0.25")  # fmt: skip
     (missing,) = verdicts([], claims=(claim,))
     assert missing.verdict == "not evaluated (missing data: 2 value(s) n/a)"
 
@@ -57,7 +57,7 @@ def test_comparison_table_labels_come_from_the_metrics_table():
     table = comparison_table({}, "case1", ("ltasmc",))
     assert "| approach convergence, 1 mm [s] | n/a (paper 0.6) |" in table
     assert "| max \\|F − F_d\\|, steady window 5–20 s [N] | n/a (paper 0.01) |" in table
-    assert "| fraction of ticks saturated | n/a |" in table
+    assert "| time with a joint's command saturated [s] | n/a |" in table
 
 
 def test_comparison_table_puts_the_paper_value_and_ratio_beside_ours():

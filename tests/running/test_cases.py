@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from drake_vsadmit.analysis.metrics import saturated_fraction
+from drake_vsadmit.analysis.metrics import saturated_time
 from drake_vsadmit.config import CASES_DIR, CONTROLLERS, ConfigError, case_path, load_config, replace
 from drake_vsadmit.running.simulate import run_simulation
 from drake_vsadmit.station.diagram import build_diagram
@@ -119,7 +119,7 @@ def test_case2_saturation_never_exceeded_and_binds(runs, controller):
     np.testing.assert_array_equal(ts["tau_applied"], np.clip(ts["tau_cmd"], lo, hi))
     # The limit binds during the approach's first DURATION seconds.
     assert np.any(np.abs(ts["tau_cmd"]) > 8.0)
-    assert saturated_fraction(ts["tau_cmd"], lo, hi) > 0.0
+    assert saturated_time(ts["t"], ts["tau_cmd"], lo, hi) > 0.0
     assert np.any(np.abs(ts["tau_applied"]) == 8.0)
 
 

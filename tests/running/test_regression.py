@@ -22,6 +22,12 @@ INFO = json.loads((DATA / "reference_signals.json").read_text())
 RTOL = ATOL = 1e-9
 #: Signals logged since the recording (compared with what they must be for these runs below).
 SIGNALS_ADDED_SINCE = {"valid", "feature_age_s", "F_t", "force_valid"}
+#: Metrics recorded under a name since replaced: old key -> (new key, the new value as a function of the old
+#: value and the run's samples).  The fraction of saturated ticks is now the time saturated, each of the run's
+#: samples holding one control period.
+METRICS_RENAMED_SINCE = {
+    "saturated_fraction": ("saturated_time_s", lambda value, t: value * len(t) * float(np.median(np.diff(t)))),
+}
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +51,14 @@ def test_signals_and_metrics_unchanged(reference, case, controller, seed):
     # The features used at t_k were taken at t_{k-1} (t = 0: the initialization sample, age 0).
     np.testing.assert_allclose(result.timeseries["feature_age_s"][1:], config.control.period_s, atol=1e-12)
     metrics = compute_metrics(result.timeseries, config)
-    for key, value in INFO["metrics"][name].items():
+    recorded = {}
+    for old_key, old_value in INFO["metrics"][name].items():
+        if old_key in METRICS_RENAMED_SINCE:
+            new_key, convert = METRICS_RENAMED_SINCE[old_key]
+            recorded[new_key] = convert(old_value, result.timeseries["t"])
+        else:
+            recorded[old_key] = old_value
+    for key, value in recorded.items():
         if metrics[key] is None:  # a metric whose window a 1 s run does not cover has no value
             assert key in metrics[NOT_COVERED_KEY], f"{name}: {key} is None but not reported as not covered"
         elif value is None:  # recorded as not reached
