@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 # Seeds per controller for Case 3 and Case 1 with noise: `make run` (quick look) and `make report` (the committed
 # report's statistics).
 SEEDS ?= 6
-REPORT_SEEDS ?= 20
+REPORT_SEEDS ?= 10
 
 .PHONY: run report studies test lint bench clean
 
