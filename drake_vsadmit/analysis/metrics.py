@@ -55,6 +55,7 @@ METRICS: dict[str, Metric] = {
         Metric("max_tangential_error_m", "max tangential error, steady window", "m"),
         Metric("rms_tangential_error_m", "rms tangential error, steady window", "m"),
         Metric("max_error_vs_reference_m", "max ‖p − p_r‖, steady window", "m"),
+        Metric("mean_along_track_error_m", "mean along-track error (+ ahead of p_d), steady window", "m"),
         Metric("rms_tangential_force_N", "rms contact force along the plane (friction), steady window", "N"),
         Metric("min_normal_force_N", "min F_n, steady window", "N"),
         Metric("contact_lost_s", "time out of contact after first contact in the force phase", "s", "{:.3f}"),
@@ -141,6 +142,20 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else math.nan
 
 
+def along_track_error(t: np.ndarray, p_tool: np.ndarray, p_d: np.ndarray) -> np.ndarray:
+    """(p_tool − p_d) · t̂ per sample [m], t̂ the unit direction of the desired velocity ṗ_d (central
+    differences): positive when the tool is ahead of the desired point along the path, negative when it lags;
+    0 where p_d does not move."""
+    if len(t) < 2:
+        return np.zeros(len(t))
+    v = np.gradient(p_d, t, axis=0)
+    speed = np.linalg.norm(v, axis=1)
+    moving = speed > 1e-9
+    out = np.zeros(len(t))
+    out[moving] = np.einsum("ij,ij->i", p_tool[moving] - p_d[moving], v[moving]) / speed[moving]
+    return out
+
+
 def torque_total_variation(t: np.ndarray, tau: np.ndarray) -> float:
     """Σ_k ||τ_{k+1} - τ_k||₁ / (t_end - t_start) [Nm/s]: chattering as total variation per second."""
     if len(t) < 2:
@@ -182,6 +197,7 @@ STEADY_METRICS = (
     "max_tangential_error_m",
     "rms_tangential_error_m",
     "max_error_vs_reference_m",
+    "mean_along_track_error_m",
     "rms_tangential_force_N",
     "min_normal_force_N",
     "mean_feature_age_s",
@@ -257,6 +273,8 @@ def compute_metrics(
         "max_tangential_error_m": _max(tangential[w]),
         "rms_tangential_error_m": _rms(tangential[w]),
         "max_error_vs_reference_m": _max(np.linalg.norm(ts["p_tool"][w] - ts["p_r"][w], axis=1)),
+        "mean_along_track_error_m": float(np.mean(along_track_error(t, ts["p_tool"], ts["p_d"])[w]))
+        if w.any() else math.nan,
         "rms_tangential_force_N": _rms(ts["F_t"][w]) if "F_t" in ts else math.nan,
         "min_normal_force_N": float(np.min(ts["F_n"][w])) if w.any() else math.nan,
         "contact_lost_s": contact_lost_time(t, ts["F_n"], config.trajectory.force_start_s),

@@ -19,6 +19,7 @@ from drake_vsadmit.reports.verdicts import (
     Bound,
     Claim,
     FasterThan,
+    Improvements,
     ImprovesBy,
     Listing,
     Ordered,
@@ -72,12 +73,13 @@ def _case2_axis_claim(axis: str) -> Claim:
 
 def _abstract_claim(group: str, metric: str, what: str) -> Claim:
     runs = _runs(group)
+    check = ImprovesBy(metric, runs[0], runs[1:], PAPER_ABSTRACT_IMPROVEMENT)
     return Claim(
         f"abstract.{group}.{metric}",
         group,
         f"LTASMC improves {what} by {100 * PAPER_ABSTRACT_IMPROVEMENT:g} % over both baselines (abstract)",
-        (ImprovesBy(metric, runs[0], runs[1:], PAPER_ABSTRACT_IMPROVEMENT),),
-        (Listing(metric, runs),),
+        (check,),
+        (Listing(metric, runs), Improvements(check)),
     )
 
 

@@ -1,7 +1,7 @@
 """How a claim of the paper is decided: the comparison kinds (one :class:`Check` subclass each, implemented
-once), the evidence shown beside a verdict (:class:`Listing`, :class:`Template`), the :class:`Claim` that holds
-them and :func:`evaluate`, which turns a claim and the metrics of the runs into a :class:`Verdict`.  The claims
-themselves are data, in :mod:`drake_vsadmit.reports.claims`.
+once), the evidence shown beside a verdict (:class:`Listing`, :class:`Template`, :class:`Improvements`), the
+:class:`Claim` that holds them and :func:`evaluate`, which turns a claim and the metrics of the runs into a
+:class:`Verdict`.  The claims themselves are data, in :mod:`drake_vsadmit.reports.claims`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from dataclasses import KW_ONLY, dataclass
 from typing import ClassVar
 
 from drake_vsadmit.analysis.metrics import NOT_COVERED_KEY
-from drake_vsadmit.analysis.statistics import Summary, summarize
+from drake_vsadmit.analysis.statistics import Summary, improvement_interval, summarize
 from drake_vsadmit.config import CONTROLLERS
 from drake_vsadmit.reports.published import paper_number, paper_values
 
@@ -207,8 +207,10 @@ class SimilarWithin(Check):
 
 @dataclass(frozen=True)
 class ImprovesBy(Check):
-    """a is below (1 − ``fraction``) × b for every b of ``over``: beyond the CIs (a.high ≤ (1 − f) b.low) holds;
-    only in the means is inconclusive."""
+    """a improves on every b of ``over`` by at least ``fraction``, judged on the 95 % CI of the improvement
+    itself, I = 1 − ā/b̄ (:func:`~drake_vsadmit.analysis.statistics.improvement_interval`): holds when every
+    interval lies at or above the fraction; does not hold when one lies below it; "consistent" when the
+    intervals span it (the data neither confirm nor refute the claimed size)."""
 
     kind: ClassVar[str] = "improves_by"
     a: Run
@@ -218,15 +220,23 @@ class ImprovesBy(Check):
     def runs(self) -> tuple[Run, ...]:
         return (self.a, *self.over)
 
+    def improvements(self, data: RunData) -> list[Summary]:
+        a = data.summary(self.a, self.metric).values
+        return [improvement_interval(a, data.summary(b, self.metric).values) for b in self.over]
+
     def verdict(self, data: RunData, paper: Mapping[str, float]) -> str:
-        a = data.summary(self.a, self.metric)
-        others = [data.summary(b, self.metric) for b in self.over]
-        keep = 1.0 - self.fraction
-        if all(a.n and b.n and a.high <= keep * b.low for b in others):
+        gains = self.improvements(data)
+        if not all(g.n for g in gains):
+            return DOES_NOT_HOLD
+        if all(g.low >= self.fraction for g in gains):
             return HOLDS
-        if all(a.n and b.n and a.mean <= keep * b.mean for b in others):
-            return "inconclusive (means only)"
-        return DOES_NOT_HOLD
+        if any(g.high < self.fraction for g in gains):
+            return DOES_NOT_HOLD
+        spans = ", ".join(
+            f"{CONTROLLER_NAMES[b[1]]} {100 * g.mean:.0f} % [{100 * g.low:.0f}, {100 * g.high:.0f}]"
+            for b, g in zip(self.over, gains, strict=True)
+        )
+        return f"consistent (the 95 % CI of the improvement spans {100 * self.fraction:g} %: over {spans})"
 
 
 #: The comparison kinds, by name.
@@ -276,8 +286,30 @@ class Template:
         return self.text.format(**data.derived, **shown)
 
 
-#: A part of a claim's evidence: both kinds have ``reads()`` and ``render(data)``.
-Evidence = Listing | Template
+@dataclass(frozen=True)
+class Improvements:
+    """The improvement 1 − ā/b̄ of ``check.a`` over each run of ``check.over``, with its 95 % CI, in percent."""
+
+    check: ImprovesBy
+
+    def reads(self) -> tuple[tuple[Run, str], ...]:
+        return tuple((run, self.check.metric) for run in self.check.runs())
+
+    def render(self, data: RunData) -> str:
+        items = []
+        for (_, c), g in zip(self.check.over, self.check.improvements(data), strict=True):
+            if not g.n:
+                value = "n/a"
+            elif g.n == 1:
+                value = f"{100 * g.mean:.0f} %"
+            else:
+                value = f"{100 * g.mean:.0f} % [{100 * g.low:.0f}, {100 * g.high:.0f}]"
+            items.append(f"over {CONTROLLER_NAMES[c]} {value}")
+        return "improvement " + "; ".join(items)
+
+
+#: A part of a claim's evidence: every kind has ``reads()`` and ``render(data)``.
+Evidence = Listing | Template | Improvements
 
 
 # ----------------------------------------------------------------------------------------------------------

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from drake_vsadmit.analysis.metrics import (
+    along_track_error,
     compute_metrics,
     contact_lost_time,
     feature_rms_error_px,
@@ -109,3 +110,14 @@ def test_contact_lost_time_counts_off_surface_time_after_first_contact():
     F[(t >= 6.0) & (t < 7.5)] = 0.0  # ... lost for 1.5 s
     assert contact_lost_time(t, F, 3.0) == pytest.approx(1.5)
     assert contact_lost_time(t, np.zeros_like(t), 3.0) == 0.0  # never touched: nothing lost
+
+
+def test_along_track_error_is_the_signed_lag_along_the_path():
+    t = np.arange(0.0, 20.0, T)
+    r, w = 0.05, 0.5
+    p_d = np.stack([r * np.cos(w * t), r * np.sin(w * t), np.zeros_like(t)], axis=1)
+    lag = 2e-5 / r  # the tool 20 µm of arc behind the desired point, and 1 mm into the plane
+    p_tool = np.stack([r * np.cos(w * t - lag), r * np.sin(w * t - lag), np.full_like(t, -1e-3)], axis=1)
+    e = along_track_error(t, p_tool, p_d)
+    np.testing.assert_allclose(e[1:-1], -r * np.sin(lag), rtol=1e-6)  # negative: behind; the depth is not counted
+    assert np.all(along_track_error(t, p_d + [0.0, 0.0, 1e-3], p_d * 0.0) == 0.0)  # p_d at rest: 0

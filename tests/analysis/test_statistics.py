@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from drake_vsadmit.analysis.statistics import summarize
+from drake_vsadmit.analysis.statistics import improvement_interval, summarize
 
 
 def test_summary_is_mean_and_student_t_interval():
@@ -31,3 +31,24 @@ def test_summary_counts_out_runs_that_did_not_reach_the_criterion():
     none = summarize([math.nan, math.nan])
     assert none.n == 0 and none.text() == "not reached"
     assert summarize([]).text() == "n/a"
+
+
+def test_improvement_interval_covers_the_true_improvement_95_percent_of_the_time():
+    # Ten runs each of an error of mean 0.017 against one of mean 0.033 (sd 20 % and 15 %): I = 1 - 17/33.
+    rng = np.random.default_rng(3)
+    true = 1.0 - 0.017 / 0.033
+    trials, hits = 2000, 0
+    for _ in range(trials):
+        a = rng.normal(0.017, 0.2 * 0.017, 10)
+        b = rng.normal(0.033, 0.15 * 0.033, 10)
+        g = improvement_interval(list(a), list(b))
+        assert g.n == 10 and g.low < g.mean < g.high
+        hits += g.low <= true <= g.high
+    assert 0.93 <= hits / trials <= 0.97
+
+
+def test_improvement_interval_of_single_runs_is_a_point_and_nan_runs_are_counted_out():
+    g = improvement_interval([1.0], [4.0])
+    assert (g.mean, g.low, g.high, g.n) == (0.75, 0.75, 0.75, 1)
+    assert improvement_interval([1.0, math.nan, 1.2], [4.0, 4.4]).n == 2
+    assert improvement_interval([], [4.0]).n == 0 and math.isnan(improvement_interval([1.0], [0.0]).mean)

@@ -110,7 +110,9 @@ def test_check_improves_by():
     check = ImprovesBy("m", G_L, (G_A, G_P), fraction=0.5)
     base = ((*G_A, TIGHT_HIGH), (*G_P, [4.0, 4.1, 3.9]))
     assert _verdict(check, (*G_L, [0.5, 0.6, 0.4]), *base) == HOLDS
-    assert _verdict(check, (*G_L, [0.0, 1.5, 0.6]), *base) == "inconclusive (means only)"  # mean 0.7 ≤ 1 only
+    # Mean 0.7: an improvement of 65 % over ASMC, but the spread of three runs puts its CI across 50 %.
+    spanning = _verdict(check, (*G_L, [0.0, 1.5, 0.6]), *base)
+    assert spanning.startswith("consistent (the 95 % CI of the improvement spans 50 %: over ASMC 65 % [")
     assert _verdict(check, (*G_L, [1.5, 1.6, 1.4]), *base) == "does not hold"
     assert _verdict(check, (*G_L, [0.5]), base[0]) == "does not hold"  # PVFC missing
 
