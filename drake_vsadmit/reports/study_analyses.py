@@ -88,14 +88,21 @@ def figure_ref(path: Path, doc_dir: Path, caption: str) -> str:
 # Study 1: camera rate x latency
 
 
-def _predicted_lag_m(rate_period_s: float, latency_s: float, config) -> float:
+def closed_form_feature_age_s(rate_period_s: float, latency_s: float, control_period_s: float) -> float:
+    """The mean age of the features the controller uses, from the camera's delivery rule (docs/modelling.md,
+    'Sampling and latency'): the latency rounded up to the control grid, L' = ⌈L/T⌉ T, one control tick (a
+    delivered frame is used from the next tick) and, on average, half of the time a frame is held beyond that
+    tick, (T_cam − T)/2: L' + (T_cam + T)/2.  At 1 kHz it is T, not the L + T_cam/2 + T of a continuous hold."""
+    T = control_period_s
+    rounded = math.ceil(latency_s / T - 1e-9) * T
+    return rounded + 0.5 * (rate_period_s + T)
+
+
+def _predicted_lag_m(age_s: float, config) -> float:
     """The rms tangential error that the delay alone predicts on the circle: a controller that tracks delayed
-    features leads the path by v x (the mean age of the features it uses).  The age is the latency, half a
-    camera period (a frame is held for one period) and one control tick (a measurement reaches the controller
-    at the next tick): v (latency + T_cam / 2 + T_ctrl)."""
+    features leads the path by v × (the mean age of the features it uses, the logged ``feature_age_s``)."""
     tr = config.trajectory
-    v = tr.circle_radius_m * abs(tr.circle_rate_rad_per_s)
-    return v * (latency_s + 0.5 * rate_period_s + config.control.period_s)
+    return tr.circle_radius_m * abs(tr.circle_rate_rad_per_s) * age_s
 
 
 def analyze_camera(data: dict[str, Rows], fig_dir: Path) -> str:
@@ -114,6 +121,7 @@ def analyze_camera(data: dict[str, Rows], fig_dir: Path) -> str:
         fig, axes = plt.subplots(1, len(controllers), figsize=(4.5 * len(controllers), 3.6), squeeze=False)
         failing: dict[str, list[str]] = {}
         lag_ratios: dict[str, list[float]] = {}
+        age_errors: list[float] = []
         for ci, c in enumerate(controllers):
             header = "| rate \\ latency | " + " | ".join(f"{1e3 * lat:g} ms" for lat in latencies) + " |"
             lines = [f"*{_label(c)}*\n", header, "|---|" + "---|" * len(latencies)]
@@ -128,8 +136,12 @@ def analyze_camera(data: dict[str, Rows], fig_dir: Path) -> str:
                     if works < len(cell_rows):
                         failing.setdefault(c, []).append(f"{1 / period:.0f} Hz + {1e3 * lat:g} ms")
                     tangential = _summary(cell_rows, "rms_tangential_error_m")
-                    if tangential.n and works == len(cell_rows):
-                        lag_ratios.setdefault(c, []).append(tangential.mean / _predicted_lag_m(period, lat, config))
+                    age = _summary(cell_rows, "mean_feature_age_s")
+                    if age.n:
+                        closed = closed_form_feature_age_s(period, lat, config.control.period_s)
+                        age_errors.append(abs(age.mean / closed - 1.0))
+                    if tangential.n and age.n and works == len(cell_rows):
+                        lag_ratios.setdefault(c, []).append(tangential.mean / _predicted_lag_m(age.mean, config))
                 lines.append(f"| {1 / period:.0f} Hz | " + " | ".join(cells) + " |")
             parts.append("\n".join(lines) + "\n")
             ax = axes[0, ci]
@@ -158,8 +170,17 @@ def analyze_camera(data: dict[str, Rows], fig_dir: Path) -> str:
             )
             text += (
                 " Where a controller works, its rms tangential error divided by the kinematic lag the delay "
-                "alone predicts, v (latency + T_cam/2 + T_ctrl), is: " + ratio_text + " (1 means the error is "
-                "the delay's and nothing else)."
+                "alone predicts, v × (the mean logged age of the features it used, `mean_feature_age_s`), is: "
+                + ratio_text + " (1 means the error is the delay's and nothing else)."
+            )
+        if age_errors:
+            T = config.control.period_s
+            continuous = (0.5 * T + T) / closed_form_feature_age_s(T, 0.0, T)
+            text += (
+                f" The logged mean ages agree with the delivery rule's L' + (T_cam + T_ctrl)/2 (L' the latency "
+                f"rounded up to the control tick) to within {100 * max(age_errors):.2g} % in every cell; the "
+                f"continuous-hold estimate L + T_cam/2 + T_ctrl would be {continuous:.2g}× too old at "
+                f"{1 / T:.0f} Hz."
             )
         parts.append(text + "\n")
     return "\n".join(parts)
@@ -263,16 +284,72 @@ def analyze_torque(data: dict[str, Rows], fig_dir: Path) -> str:
                         "torque limit", (False, False))
     gains = []
     for v, label in zip(values, labels, strict=True):
-        with_adm = _summary(_select(rows, controller="ltasmc", limit=v), "convergence_time_s").mean
-        without = _summary(_select(rows, controller="ltasmc-noadm", limit=v), "convergence_time_s").mean
-        if math.isfinite(with_adm) and math.isfinite(without):
+        times = {}
+        for c in ("ltasmc", "ltasmc-noadm"):
+            runs = _select(rows, controller=c, limit=v)
+            mean = _summary(runs, "convergence_time_s").mean
+            failed = any(r.get("status") != "ok" for r in runs)
+            times[c] = mean if math.isfinite(mean) else ("fails" if failed else "does not converge")
+        with_adm, without = times["ltasmc"], times["ltasmc-noadm"]
+        if isinstance(with_adm, float) and isinstance(without, float):
             gains.append(f"{label}: {without - with_adm:+.3f} s")
         else:
-            gains.append(f"{label}: with {with_adm:.3f} s, without {without:.3f} s")
+            shown = {c: t if isinstance(t, str) else f"{t:.3f} s" for c, t in times.items()}
+            gains.append(f"{label}: with the ADM {shown['ltasmc']}, without {shown['ltasmc-noadm']}")
     return (
         "What the ADM buys, as the 1 mm approach convergence time without it minus with it (positive: the ADM "
-        "converges sooner): " + "; ".join(gains) + ".\n\n" + table + "\n"
-        + figure_ref(fig, fig_dir.parent, "torque limits")
+        "converges sooner): " + "; ".join(gains) + ".\n\n" + _adm_failures(rows) + _adm_gains_check(data, rows)
+        + table + "\n" + figure_ref(fig, fig_dir.parent, "torque limits")
+    )
+
+
+def _failure_text(row: dict[str, str]) -> str:
+    """How a run failed, in words: its peak normal force and when, then the error that stopped it."""
+    peak, when = as_number(row.get("max_normal_force_N", "")), as_number(row.get("max_normal_force_time_s", ""))
+    pushed = f"drives the tool into the surface, F_n up to {peak:.3g} N at {when:.3g} s, then " if peak > 0 else ""
+    return pushed + f"stops: {row.get('error') or 'failed'}"
+
+
+def _adm_failures(rows: Rows) -> str:
+    """A sentence per failed run of the torque-limit sweep: what went wrong, and why the ADM makes it (the ADM
+    closes a PD on the saturation error, eqs. 27–28, of gains h₁ + h₂ and h₁h₂ in place of the loop's λ + φ and
+    λφ: v's ξ terms are (λ + φ − h₁ − h₂) ξ̇′₁ + (λφ − h₁h₂) ξ′₁)."""
+    failed = [r for r in rows if r.get("status") != "ok"]
+    if not failed:
+        return ""
+    config = load_config(_case_file("torque_limit"))
+    lt, adm = config.ltasmc, config.auxiliary_dynamics
+    lam, phi, h1, h2 = lt.lambda_[0], lt.phi[0], adm.h1[0], adm.h2[0]
+    items = []
+    for r in failed:
+        label = f"±{as_number(r['limit']):g} Nm" if math.isfinite(as_number(r["limit"])) else "no limit"
+        items.append(f"{_label(r['controller'])} at {label} {_failure_text(r)}")
+    return (
+        "Failed: " + "; ".join(items) + f". Why: the ADM closes a PD on the saturation error (eqs. 27–28) whose "
+        f"gains h₁ + h₂ = {h1 + h2:g} 1/s and h₁h₂ = {h1 * h2:g} 1/s² (h₁ = {h1:g}, h₂ = {h2:g}) replace the "
+        f"feature loop's λ + φ = {lam + phi:g} and λφ = {lam * phi:g}; the torque law's ξ terms are "
+        f"(λ + φ − h₁ − h₂) ξ̇′₁ + (λφ − h₁h₂) ξ′₁ = {lam + phi - h1 - h2:g} ξ̇′₁ {lam * phi - h1 * h2:+g} ξ′₁. "
+        "While the limit binds, the lost torque builds up in ξ′₁, and the law drives the features (and the tool) "
+        "after it, far past the surface.\n\n"
+    )
+
+
+def _adm_gains_check(data: dict[str, Rows], rows: Rows) -> str:
+    """The run with h₁ + h₂ = λ + φ, h₁h₂ = λφ at the tightest limit, against the run without the ADM there."""
+    check = data.get("torque_limit_adm_gains") or []
+    if not check:
+        return ""
+    tight = min(as_number(r["limit"]) for r in rows)
+    without = _summary(_select(rows, controller="ltasmc-noadm", limit=tight), "convergence_time_s")
+    r = check[0]
+    h1, h2 = r["auxiliary_dynamics.h1"].strip("[]").split(",")[0], r["auxiliary_dynamics.h2"].strip("[]").split(",")[0]
+    got = as_number(r.get("convergence_time_s", ""))
+    result = f"converges in {got:.3f} s" if math.isfinite(got) else _failure_text(r)
+    return (
+        f"Check ([`studies/torque_limit_adm_gains.yaml`](../studies/torque_limit_adm_gains.yaml)): with "
+        f"h₁ = {as_number(h1):g}, h₂ = {as_number(h2):g}, so that h₁ + h₂ = λ + φ and h₁h₂ = λφ and the ADM's terms "
+        f"cancel, LTASMC with the ADM at ±{tight:g} Nm {result}; without the ADM it converges in "
+        f"{without.text('{:.3f}')} s.\n\n"
     )
 
 

@@ -22,13 +22,15 @@ def _model_metrics(run, config) -> dict[str, float]:
     cam, tr, c = config.camera, config.trajectory, config.control
     scale = 2.0 if run.controller == "pvfc" else 1.0
     v = tr.circle_radius_m * tr.circle_rate_rad_per_s
-    lag = v * (cam.latency_s + 0.5 * cam.sample_period_s + c.period_s)
+    age = study_analyses.closed_form_feature_age_s(cam.sample_period_s, cam.latency_s, c.period_s)
+    lag = v * age
     metrics = {key: 0.1 + 0.01 * run.seed for key in METRICS}
     metrics.update(
         convergence_time_s=0.9 + cam.latency_s,
         max_force_error_N=scale * (0.01 + 10.0 * cam.latency_s),
         rms_force_error_N=0.1 * scale * (0.01 + 10.0 * cam.latency_s) + config.surface.friction,
         rms_tangential_error_m=lag,
+        mean_feature_age_s=age,
         rms_tangential_force_N=10.0 * config.surface.friction,
         # the paper's law loses contact from mu = 0.2 on; a remedy never does
         contact_lost_s=1.0 if c.friction_compensation == "none" and config.surface.friction >= 0.2 else 0.0,
@@ -50,6 +52,12 @@ def _write_sweep(folder, spec_path):
             row.update({k: v for k, v in run.point})
             row.update(_model_metrics(run, run.config))
             row["wall_time_s"] = 1.0
+            sat = run.config.saturation
+            adm_at_6 = run.controller == "ltasmc" and sat.enabled and sat.tau_max_Nm[0] == 6
+            if adm_at_6 and spec_path.stem == "torque_limit":
+                # the ADM run at ±6 Nm: pushed into the surface, then a feature leaves the image
+                row.update(status="failed", error="camera: a feature left the image at 0.62 s",
+                           max_normal_force_N=101.0, max_normal_force_time_s=0.5, convergence_time_s="")
             writer.writerow({k: row.get(k, "") for k in columns})
     return len(plan.runs)
 
@@ -90,6 +98,7 @@ def test_study_1_compares_the_tangential_error_with_the_kinematic_lag(doc):
     text, _ = doc
     sentence = text[text.index("divided by the kinematic lag"):].split("(1 means")[0]
     assert "1.00–1.00" in sentence
+    assert "to within 0 % in every cell" in text and "would be 1.5× too old at 1000 Hz" in text
 
 
 def test_friction_study_says_where_each_controller_and_remedy_loses_regulation(doc):
@@ -99,8 +108,8 @@ def test_friction_study_says_where_each_controller_and_remedy_loses_regulation(d
     ltasmc = section[section.index("- LTASMC:"):].splitlines()[0]
     assert "`none` lost at μ = 0.2 (kept at 0.15) (predicted μ* = 0.145)" in ltasmc
     assert "`measured_wrench` kept up to μ = 0.5" in ltasmc and "`observer` kept up to μ = 0.5" in ltasmc
-    # the goal verdict follows the numbers: 0.0375 mm is within 0.1 mm, 0.501 N of force error is not within 0.02 N
-    assert "LTASMC 0.038 mm and 0.501 N, contact kept" in section and "goal not met" in section
+    # the goal verdict follows the numbers: 0.025 mm is within 0.1 mm, 0.501 N of force error is not within 0.02 N
+    assert "LTASMC 0.025 mm and 0.501 N, contact kept" in section and "goal not met" in section
     case3 = text[text.index("## 3b."):]
     assert "`none` lost at μ = 0.3 (kept at 0.1)" in case3  # Case 3's grid has no 0.15 or 0.2
 
@@ -122,3 +131,14 @@ def test_header_credits_the_command_only_with_the_studies_it_ran(tmp_path):
     assert "from an earlier command" in header
     none_run = studies.studies_header(tmp_path, [], "vsadmit studies --doc-only", 1.0, scaling_measured=True)
     assert "ran no sweep" in none_run and f'"{pixels.title}"' in none_run.split("The sections")[1]
+
+
+def test_torque_study_names_the_adm_failure_and_the_gains_that_cancel_it(doc):
+    text, _ = doc
+    section = text[text.index("## 4. Torque"): text.index("## 5.")]
+    assert "±6 Nm: with the ADM fails, without 0.900 s" in section
+    assert ("LTASMC at ±6 Nm drives the tool into the surface, F_n up to 101 N at 0.5 s, then stops: camera: a "
+            "feature left the image at 0.62 s") in section
+    # the paper's h1 = 13, h2 = 50 against lambda = 5, phi = 10: 15 - 63 = -48 and 50 - 650 = -600
+    assert "= -48 ξ̇′₁ -600 ξ′₁" in section
+    assert "with h₁ = 5, h₂ = 10" in section and "at ±6 Nm converges in 0.900 s" in section
