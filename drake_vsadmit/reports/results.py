@@ -408,13 +408,16 @@ def _axis_table(g: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-#: The metrics of the faults table (steady window of the 10 s fault runs).
-FAULT_METRICS = ("rms_force_error_N", "max_force_error_N", "max_tangential_error_m", "max_abs_torque_Nm")
+#: The metrics of the faults table: the steady window's, and the force step's (the settling after the command and
+#: the peak normal force, where a force dropout at the step shows).
+FAULT_METRICS = ("rms_force_error_N", "max_force_error_N", "max_tangential_error_m", "max_abs_torque_Nm",
+                 "force_convergence_time_s", "max_normal_force_N")
 
 
 def _faults_section(g: dict) -> str:
-    """One row per fault of experiments.FAULT_SCENARIOS, LTASMC against the baselines: Case 1, 10 s runs, the
-    steady window [5, 10] s; each cell the metric with the fault, and its ratio to the same run without it."""
+    """One row per fault of paper_suite.FAULT_SCENARIOS, LTASMC against the baselines: Case 1, FAULT_DURATION_S
+    runs (the steady window covers a full turn of the circle); each cell the metric with the fault, and its ratio
+    to the same run without it."""
     base = {c: {k: metric_summary(g, fault_group("none"), c, k) for k in FAULT_METRICS} for c in PAPER_CONTROLLERS}
     if not any(s.n for per in base.values() for s in per.values()):
         return "No fault runs.\n"
