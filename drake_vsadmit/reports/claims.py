@@ -12,7 +12,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from drake_vsadmit.analysis.metrics import FORCE_TOLERANCE_FRACTION, STEADY_WINDOW_S
-from drake_vsadmit.config import Config
+from drake_vsadmit.config import Config, replace
+from drake_vsadmit.reports import path_lag
 from drake_vsadmit.reports.published import PAPER_ABSTRACT_IMPROVEMENT, paper_values
 from drake_vsadmit.reports.verdicts import (
     HOLDS,
@@ -30,20 +31,42 @@ from drake_vsadmit.reports.verdicts import (
     Template,
     WithinPaper,
 )
-from drake_vsadmit.running.paper_suite import PAPER_CONTROLLERS
+from drake_vsadmit.running.paper_suite import FORCE_COMMANDS_N, PAPER_CONTROLLERS, force_group
+
+
+def _force_config(configs: Mapping[str, Config], force_N: float) -> Config:
+    """The configuration of the Case 1 runs at ``force_N`` (the ``case1`` group at its own command)."""
+    case1 = configs.get("case1") or Config()
+    if force_N == case1.trajectory.force_N:
+        return case1
+    return configs.get(force_group(force_N)) or replace(case1, **{"trajectory.force_N": force_N})
+
+
+#: The force commands of the path-following evidence, Case 1's own in the middle [N].
+PATH_FORCES_N = tuple(sorted((*FORCE_COMMANDS_N, Config().trajectory.force_N)))
 
 
 def derived_values(configs: Mapping[str, Config] | None = None) -> dict[str, float]:
     """Numbers of the evidence that come from the configuration, by name: the tolerance of the
-    force-convergence metric [N] (Case 1's force command) and the force time constant (1 + k_p)/k_j [s] of the
-    literal admittance ρ = 1, with the gains of the ρ = 1 run.  ``configs``: by run group (default: Config())."""
+    force-convergence metric [N] (Case 1's force command), the force time constant (1 + k_p)/k_j [s] of the
+    literal admittance ρ = 1, with the gains of the ρ = 1 run, and the along-track errors the path-lag model
+    predicts [m] (:mod:`~drake_vsadmit.reports.path_lag`) at each force command.  ``configs``: by run group
+    (default: Config())."""
     configs = configs or {}
     case1 = configs.get("case1") or Config()
     admittance = (configs.get("case1_rho1") or Config()).admittance
-    return {
+    depth = path_lag.nominal_feature_depth_m(case1)
+    out = {
         "force_tolerance_N": FORCE_TOLERANCE_FRACTION * case1.trajectory.force_N,
         "literal_force_time_constant_s": (1.0 + admittance.k_p) / admittance.k_j,
+        "feature_depth_m": depth,
+        "delay_lead_m": path_lag.delay_lead_m(case1),
     }
+    for i, force_N in enumerate(PATH_FORCES_N):
+        config = _force_config(configs, force_N)
+        out[f"pvfc_depth_lag_{i}_m"] = path_lag.pvfc_depth_lag_m(config, depth)
+        out[f"pvfc_along_track_{i}_m"] = path_lag.predicted_along_track_m(config, P, depth)
+    return out
 
 
 L, A, P, NOADM = "ltasmc", "asmc", "pvfc", "ltasmc-noadm"
@@ -51,6 +74,32 @@ STEADY_WINDOW_TEXT = f"{STEADY_WINDOW_S[0]:g}–{STEADY_WINDOW_S[1]:g} s"
 #: What "seriously" and "significantly reduced" are taken to mean for chattering: a factor of 10.
 CHATTER_RATIO = 10.0
 TV, HF = "torque_total_variation_Nm_per_s", "torque_power_above_50Hz_Nm2"
+
+
+def _force_run(i: int, controller: str) -> Run:
+    force_N = PATH_FORCES_N[i]
+    return ("case1", controller) if force_N == Config().trajectory.force_N else (force_group(force_N), controller)
+
+
+_FORCES_TEXT = "/".join(f"{f:g}" for f in PATH_FORCES_N)
+#: Why PVFC's tangential error is small in Case 1, and that it moves with the force command (path_lag's model).
+PVFC_CANCELLATION = Template(
+    "mean along-track error (+ ahead of p_d) at F_d = " + _FORCES_TEXT + " N: PVFC "
+    + "/".join(f"{{pvfc_{i}}}" for i in range(len(PATH_FORCES_N))) + " m, predicted "
+    + "/".join(f"{{pvfc_along_track_{i}_m:.2g}}" for i in range(len(PATH_FORCES_N)))
+    + " m; LTASMC " + "/".join(f"{{ltasmc_{i}}}" for i in range(len(PATH_FORCES_N)))
+    + " m, predicted {delay_lead_m:.2g} m at every force. Every controller tracks features one tick old and so "
+    "leads by v·T_ctrl = {delay_lead_m:.2g} m; PVFC tracks the surface's features and presses δ = F_d/K_e past "
+    "them, so its D-term brakes the faster-moving features of a camera δ nearer the plane (Z = {feature_depth_m:.3g}"
+    " m): a lag (K_dv/K_pv)(δ/Z)·v of " + "/".join(f"{{pvfc_depth_lag_{i}_m:.2g}}" for i in range(len(PATH_FORCES_N)))
+    + " m. PVFC's small error at Case 1's force is that lag cancelling the lead, not better path following: it "
+    "moves with `trajectory.force_N`",
+    tuple(
+        (f"{c}_{i}", _force_run(i, c), "mean_along_track_error_m")
+        for c in (P, L)
+        for i in range(len(PATH_FORCES_N))
+    ),
+)
 
 
 def _runs(group: str, *controllers: str) -> tuple[Run, ...]:
@@ -79,7 +128,8 @@ def _abstract_claim(group: str, metric: str, what: str) -> Claim:
         group,
         f"LTASMC improves {what} by {100 * PAPER_ABSTRACT_IMPROVEMENT:g} % over both baselines (abstract)",
         (check,),
-        (Listing(metric, runs), Improvements(check)),
+        (Listing(metric, runs), Improvements(check))
+        + ((PVFC_CANCELLATION,) if (group, metric) == ("case1", "rms_tangential_error_m") else ()),
     )
 
 
@@ -166,7 +216,10 @@ CLAIMS: tuple[Claim, ...] = (
         rules=(
             Rule(("within_paper",), "holds (tangential error; the normal error is the commanded ~1 mm penetration)"),
         ),
-        evidence=(Listing("max_tangential_error_m", _runs("case1"), "{name} max tangential {value} m"),),
+        evidence=(
+            Listing("max_tangential_error_m", _runs("case1"), "{name} max tangential {value} m"),
+            PVFC_CANCELLATION,
+        ),
     ),
     Claim(
         "case1.chattering",
