@@ -22,7 +22,7 @@ Rows = list[dict[str, str]]
 FINE, CASE1, CASE3 = "friction_fine", "friction_remedies_case1", "friction_remedies_case3"
 MU = "surface.friction"
 MODE = "control.friction_compensation"
-#: The issue's goal for measured_wrench at μ = 0.5, Case 1.
+#: The polisher's goal for measured_wrench at μ = 0.5, Case 1: rms tangential error and rms force error.
 GOAL_TANGENTIAL_M, GOAL_FORCE_N = 1e-4, 0.02
 
 

@@ -208,6 +208,8 @@ def write_studies_doc(out_dir: Path, doc: Path, runs: list[StudyRun], scaling: l
         "# Studies: what the paper leaves open\n",
         header,
     ]
+    cost_at = len(parts)
+    compute_s = 0.0
     video = out_dir / VIDEO_DIR / "camera.gif"
     for study in STUDIES:
         data = {}
@@ -224,6 +226,7 @@ def write_studies_doc(out_dir: Path, doc: Path, runs: list[StudyRun], scaling: l
         failed = sum(r["status"] != "ok" for rows in data.values() for r in rows)
         times = [as_number(r["wall_time_s"]) for rows in data.values() for r in rows]
         busy = sum(x for x in times if math.isfinite(x))
+        compute_s += busy
         t = timing.get(study.name)
         wall = f"; {t.wall_time_s:.0f} s of wall time in this run of the command" if t else ""
         parts.append(f"Spec: {specs}; {n} runs ({failed} failed), {busy:.0f} s of simulation in all{wall}.\n")
@@ -236,6 +239,14 @@ def write_studies_doc(out_dir: Path, doc: Path, runs: list[StudyRun], scaling: l
                 "features as rings, the desired ones as squares.\n\n"
                 + figure_ref(target, fig_dir.parent, "rendered camera, Case 1")
             )
+    if compute_s:
+        cores = os.cpu_count() or 1
+        parts.insert(cost_at, (
+            f"**Cost.** The runs below took {compute_s:.0f} s of compute in all (the sum of their wall times, as "
+            f"measured when they ran): `make studies` from scratch is about {compute_s / cores / 60:.0f} min on "
+            f"{cores} cores, plus the scaling measurement. It resumes: a run already finished by the same code with "
+            "the same configuration is not run again.\n"
+        ))
     if scaling:
         parts.append("## Scaling: runs per minute\n")
         parts.append("One small sweep (12 runs of 1 s, Case 1) from scratch, worker start-up included:\n")

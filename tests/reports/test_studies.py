@@ -142,3 +142,9 @@ def test_torque_study_names_the_adm_failure_and_the_gains_that_cancel_it(doc):
     # the paper's h1 = 13, h2 = 50 against lambda = 5, phi = 10: 15 - 63 = -48 and 50 - 650 = -600
     assert "= -48 ξ̇′₁ -600 ξ′₁" in section
     assert "with h₁ = 5, h₂ = 10" in section and "at ±6 Nm converges in 0.900 s" in section
+
+
+def test_the_header_says_what_make_studies_costs(doc):
+    """Every synthetic run took 1 s: the cost line sums them."""
+    text, n = doc
+    assert f"**Cost.** The runs below took {n} s of compute in all" in text
