@@ -46,6 +46,17 @@ def _mode(row: dict[str, str]) -> str:
     return row.get(MODE) or "none"
 
 
+def _window_text(rows: Rows) -> str:
+    """The steady window the runs' metrics were taken over, from their own rows ("[5, 18] s")."""
+    starts = {_num(r.get("steady_window_start_s")) for r in rows} - {math.nan}
+    ends = {_num(r.get("steady_window_end_s")) for r in rows} - {math.nan}
+    finite_starts = [x for x in starts if math.isfinite(x)]
+    finite_ends = [x for x in ends if math.isfinite(x)]
+    if not finite_starts or not finite_ends:
+        return "(not recorded)"
+    return f"[{min(finite_starts):g}, {max(finite_ends):g}] s"
+
+
 def lost_regulation(row: dict[str, str], force_N: float) -> bool:
     """A run lost force regulation when it failed, lost contact after touching, or its force left [0, 2 F_d]
     (max |F − F_d| ≥ F_d) in the steady window."""
@@ -231,7 +242,8 @@ def analyze_friction(data: dict[str, Rows], fig_dir: Path) -> str:
     if fine:
         fig = friction_figure(fine, loops, fig_dir / "friction.png")
         parts += [
-            "**The paper's law, fine sweep** (Case 1, 20 s, the steady window [5, 20] s covers a full turn):\n",
+            f"**The paper's law, fine sweep** (Case 1, the steady window {_window_text(fine)} covers a full "
+            "turn of the circle):\n",
             fine_table(fine, loops, force_N),
             f"![friction, measured and predicted]({os.path.relpath(fig, fig_dir.parent)})\n",
         ]
