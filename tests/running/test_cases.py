@@ -206,3 +206,19 @@ def test_adm_state_is_driven_only_by_saturation(runs):
     assert not xi_nonzero[: j + 1].any()
     assert xi_nonzero[j + 1 :].all()
     assert np.max(np.abs(ts["xi"])) > 1.0  # px-scale, not round-off
+
+
+@pytest.mark.parametrize("case", ["case1", "case1_literal"])
+def test_rho_just_inside_its_float64_bound_runs_finite_and_just_outside_is_refused(case):
+    """rho's lower bound (config.reference.admittance_stiffness_range): a K_a of about 10³³ N/m that the ZOH still
+    resolves runs on finite numbers (it used to end in 'non-finite torque' at rho = 1e-300); below it, refused."""
+    from drake_vsadmit.config.reference import admittance_stiffness_range
+
+    config = load_config(case_path(case))
+    a = config.admittance
+    _, K_max = admittance_stiffness_range(a.inertia_kg, a.damping_N_s_per_m, a.sample_period_s)
+    rho_min = a.model_stiffness_N_per_m / K_max
+    result = run_simulation(replace(config, **{"admittance.rho": rho_min * (1 + 1e-6)}), duration_s=0.02)
+    assert all(np.isfinite(v).all() for v in result.timeseries.values() if np.asarray(v).dtype.kind == "f")
+    with pytest.raises(ConfigError, match="admittance.rho = .*; allowed: between"):
+        replace(config, **{"admittance.rho": rho_min * (1 - 1e-6)})

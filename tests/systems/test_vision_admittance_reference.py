@@ -1,5 +1,7 @@
 """VisionAdmittanceReference: ZOH admittance, its equilibria, the force loop's time constant, feature mappings."""
 
+import math
+
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RotationMatrix
@@ -7,6 +9,7 @@ from scipy.integrate import solve_ivp
 from scipy.signal import cont2discrete
 
 from drake_vsadmit.config import Config
+from drake_vsadmit.config.reference import admittance_stiffness_range
 from drake_vsadmit.geometry.camera import points_in_camera, project
 from drake_vsadmit.geometry.trajectory import desired_tool_position
 from drake_vsadmit.model.robot import intrinsics_of, nominal_task_geometry
@@ -369,3 +372,16 @@ def test_invalid_parameters_raise(kwargs):
     args.update(kwargs)
     with pytest.raises(ValueError):
         VisionAdmittanceReference(**args)
+
+
+@pytest.mark.parametrize("B, D", [(0.1, 10.0), (0.001, 0.57)])  # the default and the paper's literal gains
+def test_transition_is_meaningful_inside_the_config_bound_and_not_far_outside(B, D):
+    """config's closed-form bound against the matrix exponential it guards: just inside it, the computed
+    transition is finite and decays; 10⁴ times beyond it, its decay is wrong by more than the decay itself."""
+    T = 1e-3
+    _, K_max = admittance_stiffness_range(B, D, T)
+    exact = math.exp(-D * T / (2 * B))  # |λ| of the underdamped transition
+    inside, _ = discretize_admittance(B, D, K_max * (1 - 1e-6), T)
+    assert np.isfinite(inside).all() and max(abs(np.linalg.eigvals(inside))) < 1.0
+    beyond, _ = discretize_admittance(B, D, 1e4 * K_max, T)
+    assert abs(max(abs(np.linalg.eigvals(beyond))) - exact) > 1.0 - exact
