@@ -16,101 +16,56 @@ A subcommand is one function ``add_<name>_parser(sub, common)`` that adds its pa
 (``cell``, ``control``), or a new one.  Listing it in
 :data:`SUBCOMMANDS` makes it part of ``vsadmit``.  Handlers import what they run inside the function, so that
 ``vsadmit --help`` and a bad flag stay fast; output paths are checked with :mod:`~drake_vsadmit.cli.outputs`.
+The parser and the dispatch are :mod:`~drake_vsadmit.cli.commands`; this module imports nothing heavy, so that
+the ``vsadmit`` script's own import of it is instant and :func:`main` loads the rest with Ctrl-C held
+(drake_vsadmit.files.process.signals_held): a Ctrl-C in the seconds pydrake takes to import ends the command
+with 130 and its one line, not with the signal itself.
 """
 
 from __future__ import annotations
 
-import argparse
+import signal
 import sys
 
-from drake_vsadmit.cli.arguments import Parser
-from drake_vsadmit.cli.diagram import add_diagram_parser
 from drake_vsadmit.cli.exit_codes import EXIT_BAD_INPUT, EXIT_CODES, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED
-from drake_vsadmit.cli.lcm import add_cell_parser, add_control_parser
-from drake_vsadmit.cli.paper import add_compare_parser, add_paper_parser
-from drake_vsadmit.cli.run import add_replay_parser, add_run_parser
-from drake_vsadmit.cli.sweep import add_studies_parser, add_sweep_parser, add_sweep_plot_parser
-from drake_vsadmit.config import ConfigError
-from drake_vsadmit.files.lock import FolderError
-from drake_vsadmit.files.process import Terminated, sigterm_as_interrupt, tolerant_std_streams
+from drake_vsadmit.files.process import exit_interrupted, ignore_late_signals, signals_held
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_CODES", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_RUN_FAILED", "build_parser", "main"]
 
-#: Every subcommand's ``add_*_parser``, in the order ``vsadmit --help`` lists them.
-SUBCOMMANDS = (
-    add_run_parser,
-    add_replay_parser,
-    add_compare_parser,
-    add_paper_parser,
-    add_diagram_parser,
-    add_sweep_parser,
-    add_sweep_plot_parser,
-    add_studies_parser,
-    add_cell_parser,
-    add_control_parser,
-)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    """The ``vsadmit`` parser: ``--debug`` on every level and one subparser per entry of :data:`SUBCOMMANDS`."""
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", help="show the Python traceback of an error")
-    parser = Parser(
-        prog="vsadmit",
-        parents=[common],
-        description="Reproduce Huang et al. (2024), vision-based adaptive LT sliding-mode admittance control, "
-        "in Drake.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for add_parser in SUBCOMMANDS:
-        add_parser(sub, common)
-    return parser
-
 
 def main(argv: list[str] | None = None) -> int:
-    """The command line; its exit code follows EXIT_CODES (README "Exit codes")."""
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")  # the command line only writes files; notebooks keep their own backend
-    with tolerant_std_streams(), sigterm_as_interrupt():
-        try:
-            args = build_parser().parse_args(argv)
-        except SystemExit as e:  # argparse: --help (0) or a bad flag (2, its one line already printed)
-            return int(e.code or 0)
-        except KeyboardInterrupt:
-            return EXIT_INTERRUPTED
-        return _dispatch(args)
-
-
-def _dispatch(args: argparse.Namespace) -> int:
+    """The command line; its exit code follows EXIT_CODES (README "Exit codes").  Called without ``argv`` it is
+    the program (the ``vsadmit`` script, ``python -m drake_vsadmit``): once its command is done, a late Ctrl-C
+    no longer changes the exit code (drake_vsadmit.files.process.ignore_late_signals), and an interrupted one
+    ends at once with 130 (drake_vsadmit.files.process.exit_interrupted)."""
+    held: list[int] = []
+    code = None
     try:
-        return args.func(args)
-    except (ConfigError, FolderError) as e:
-        if args.debug:
-            raise
-        print(f"vsadmit {args.command}: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt as e:
-        if args.debug:
-            raise
-        how = "SIGTERM" if isinstance(e, Terminated) else "interrupted"
-        print(f"vsadmit {args.command}: {how}; what was computed is kept", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except OSError as e:  # the environment: a read-only or full disk, a path that is not a folder
-        if args.debug:
-            raise
-        if e.filename is None:
-            print(f"vsadmit {args.command}: {type(e).__name__}: {e} (--debug shows the traceback)", file=sys.stderr)
-            return EXIT_RUN_FAILED
-        print(f"vsadmit {args.command}: cannot use {str(e.filename)!r}: {e.strerror}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except Exception as e:  # the last net: one line, the traceback with --debug
-        if args.debug:
-            raise
-        first = (str(e).strip().splitlines() or [""])[0]
-        print(f"vsadmit {args.command}: {type(e).__name__}: {first} (--debug shows the traceback)", file=sys.stderr)
-        return EXIT_RUN_FAILED
+        with signals_held() as held:
+            import matplotlib  # noqa: PLC0415
+
+            matplotlib.use("Agg")  # the command line only writes files; notebooks keep their own backend
+            from drake_vsadmit.cli import commands  # noqa: PLC0415  (config, and with it pydrake)
+        if not held:
+            code = commands.run(argv)
+    except KeyboardInterrupt as e:  # in the instant between the handlers of signals_held and of commands.run
+        held.append(signal.SIGTERM if str(e) == "SIGTERM" else signal.SIGINT)
+    if code is None:
+        words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
+        how = "SIGTERM" if held[0] == signal.SIGTERM else "interrupted"
+        print(f"vsadmit{' ' + words[0] if words else ''}: {how} while starting; nothing was run", file=sys.stderr)
+        code = EXIT_INTERRUPTED
+    if argv is None:
+        ignore_late_signals()
+        if code == EXIT_INTERRUPTED:
+            exit_interrupted(code)
+    return code
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def __getattr__(name: str) -> object:
+    """``build_parser``, ``SUBCOMMANDS``: :mod:`~drake_vsadmit.cli.commands`'s, imported when first asked for."""
+    if name in ("build_parser", "SUBCOMMANDS"):
+        from drake_vsadmit.cli import commands  # noqa: PLC0415
+
+        return getattr(commands, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

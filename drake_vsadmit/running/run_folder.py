@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import tempfile
 import zipfile
 from dataclasses import dataclass
@@ -32,7 +33,7 @@ from drake_vsadmit.config import Config, ConfigError, dump_config, load_config
 from drake_vsadmit.files.atomic import savez_atomic, write_json_atomic, write_text_atomic
 from drake_vsadmit.files.code_version import code_fingerprint
 from drake_vsadmit.files.lock import LOCK_FILE
-from drake_vsadmit.files.process import Terminated
+from drake_vsadmit.files.process import Terminated, interrupt_received
 from drake_vsadmit.running.signals import TIMESERIES_KEYS
 
 CONFIG_FILE = "config.yaml"
@@ -290,6 +291,10 @@ def run_case(
     except ConfigError:
         raise
     except (Exception, KeyboardInterrupt) as e:  # not built (or not collected): an earlier run left as it was
+        if not isinstance(e, KeyboardInterrupt) and interrupt_received() is not None:
+            # The error of a signal cut in (an import it stopped: "ImportError: initialization failed"): the
+            # interruption, not a failure of the run.
+            e = Terminated() if interrupt_received() == signal.SIGTERM else KeyboardInterrupt()
         record = _unfinished(config, out_dir, e, [w.to_dict() for w in warnings], built=bool(started))
         if isinstance(e, KeyboardInterrupt):
             raise

@@ -62,6 +62,30 @@ def test_sigterm_keeps_a_failed_record_and_a_second_writer_is_refused(tmp_path):
     assert not (out / LOCK_FILE).exists()  # released on the way out
 
 
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_while_the_command_starts_exits_130_with_one_line(tmp_path, signum):
+    """Ctrl-C (and SIGTERM) at several instants of a `vsadmit run`'s first two seconds (its imports, pydrake's
+    among them, then the diagram's build): always 130 and one line.  A KeyboardInterrupt inside an import used
+    to escape every handler, and CPython then killed the process by SIGINT itself (status -2); inside a compiled
+    module's initialisation it became 'ImportError: initialization failed' (exit 1), and one that passed through
+    pydrake's own initialisation made `python -m` kill itself by SIGINT at its end, after its 130.  (The first
+    0.1-0.2 s are the interpreter's own start, its site module, before any code of ours: not tried.)"""
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        pytest.skip("started with SIGINT ignored (nohup, &): its children inherit that")
+    delays = (0.3, 0.8, 1.4, 2.0) if signum == signal.SIGINT else (0.6,)
+    for delay in delays:
+        out = tmp_path / f"run_{delay}"
+        proc = subprocess.Popen([*VSADMIT, "run", "--duration", "20", "--no-plot", "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        time.sleep(delay)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=120)
+        lines = err.strip().splitlines()
+        assert proc.returncode == 130, (delay, err)
+        word = "interrupted" if signum == signal.SIGINT else "SIGTERM"
+        assert len(lines) == 1 and lines[0].startswith(f"vsadmit run: {word}"), (delay, lines)
+
+
 def _closed_pipe() -> int:
     """The write end of a pipe whose reader is gone (what `| head` leaves once it has read its lines)."""
     read, write = os.pipe()
@@ -202,3 +226,29 @@ def test_a_sweep_into_a_folder_another_writer_holds_is_refused(tmp_path, capsys)
     err = capsys.readouterr().err.strip().splitlines()
     assert f"is in use by PID {os.getpid()} (`another sweep`" in err[-1]
     assert not (tmp_path / "s" / "spec.yaml").exists()
+
+
+def test_an_import_a_signal_cut_short_is_reported_as_the_interruption(monkeypatch, capsys):
+    """pybind11 turns a KeyboardInterrupt inside a compiled module's initialisation into ImportError: after a
+    received Ctrl-C, that error is the interruption (130); without one, it is a failure (1)."""
+    from drake_vsadmit.cli import commands
+
+    def cmd_boom(args) -> int:
+        if args.signal:
+            try:  # what pybind11 does with a KeyboardInterrupt raised in a module's initialisation
+                os.kill(os.getpid(), signal.SIGINT)
+                signal.pause()
+            except KeyboardInterrupt:
+                raise ImportError("initialization failed") from None
+        raise ImportError("initialization failed")
+
+    def add_boom_parser(sub, common) -> None:
+        boom = sub.add_parser("boom", parents=[common])
+        boom.add_argument("--signal", action="store_true")
+        boom.set_defaults(func=cmd_boom)
+
+    monkeypatch.setattr(commands, "SUBCOMMANDS", (*commands.SUBCOMMANDS, add_boom_parser))
+    assert cli.main(["boom"]) == 1
+    assert "ImportError: initialization failed" in capsys.readouterr().err
+    assert cli.main(["boom", "--signal"]) == 130
+    assert capsys.readouterr().err == "vsadmit boom: interrupted; what was computed is kept\n"

@@ -7,6 +7,7 @@ import math
 import pytest
 
 from drake_vsadmit import cli
+from drake_vsadmit.cli import commands
 from drake_vsadmit.cli.arguments import COUNT, NATURAL, POSITIVE, Parser
 
 NAMES = ["run", "replay", "compare", "paper", "diagram", "sweep", "sweep-plot", "studies", "cell", "control"]
@@ -38,7 +39,7 @@ def test_a_new_subcommand_is_one_function(monkeypatch, capsys):
         hello.add_argument("name")
         hello.set_defaults(func=cmd_hello)
 
-    monkeypatch.setattr(cli, "SUBCOMMANDS", (*cli.SUBCOMMANDS, add_hello_parser))
+    monkeypatch.setattr(commands, "SUBCOMMANDS", (*commands.SUBCOMMANDS, add_hello_parser))
     assert cli.main(["hello", "world"]) == 0
     assert capsys.readouterr().out == "hello world\n"
 

@@ -5,11 +5,19 @@ from __future__ import annotations
 import io
 import os
 import signal
+import subprocess
 import sys
 
 import pytest
 
-from drake_vsadmit.files.process import Terminated, TolerantStream, sigterm_as_interrupt, tolerant_std_streams
+from drake_vsadmit.files.process import (
+    Terminated,
+    TolerantStream,
+    interrupt_received,
+    signals_held,
+    sigterm_as_interrupt,
+    tolerant_std_streams,
+)
 
 
 def test_sigterm_raises_a_keyboard_interrupt_naming_it():
@@ -19,6 +27,39 @@ def test_sigterm_raises_a_keyboard_interrupt_naming_it():
         signal.pause()  # the handler runs here at the latest
     assert isinstance(e.value, Terminated) and str(e.value) == "SIGTERM"
     assert signal.getsignal(signal.SIGTERM) is previous
+
+
+def test_held_signals_are_recorded_not_raised_and_the_handlers_come_back():
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    with signals_held() as held:
+        assert interrupt_received() is None
+        os.kill(os.getpid(), signal.SIGINT)
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(100):  # the handlers run between bytecodes; nothing is raised
+            pass
+        assert held == [signal.SIGINT, signal.SIGTERM] and interrupt_received() == signal.SIGINT
+    assert {s: signal.getsignal(s) for s in before} == before
+    assert interrupt_received() is None  # outside every block: nothing stale for a later caller
+
+
+def test_ctrl_c_raises_as_before_and_is_recorded():
+    with sigterm_as_interrupt():
+        with pytest.raises(KeyboardInterrupt) as e:
+            os.kill(os.getpid(), signal.SIGINT)
+            signal.pause()
+        assert not isinstance(e.value, Terminated) and interrupt_received() == signal.SIGINT
+    with sigterm_as_interrupt():  # a new outermost block starts afresh
+        assert interrupt_received() is None
+
+
+def test_a_late_signal_in_the_interpreter_teardown_no_longer_kills():
+    """After ignore_late_signals, a SIGINT that lands while CPython tears down (here: the exit itself) leaves
+    the exit code; with Python's own handler, the same signal kills the process (-2)."""
+    code = ("import os, signal, sys; from drake_vsadmit.files.process import ignore_late_signals; "
+            "{} os.kill(os.getpid(), signal.SIGINT); sys.exit(3)")  # fmt: skip
+    ignored = subprocess.run([sys.executable, "-c", code.format("ignore_late_signals();")], check=False)
+    default = subprocess.run([sys.executable, "-c", code.format("")], check=False, capture_output=True)
+    assert ignored.returncode == 3 and default.returncode == -signal.SIGINT
 
 
 def test_a_broken_pipe_is_swallowed_and_later_writes_go_nowhere():
