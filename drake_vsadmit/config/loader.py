@@ -2,6 +2,7 @@
 against the schema, then by :meth:`Config.validate`), writing the resolved configuration, and dotted-path changes
 (``--set``)."""
 
+import copy
 from pathlib import Path
 
 import yaml
@@ -69,7 +70,7 @@ def _load_typed(data: object, defaults: Config, where: str) -> Config:
     except yaml_schema.SchemaError as e:
         raise ConfigError(f"invalid configuration{where}: {e}") from None
     if data is None or data == {}:
-        return yaml_load_typed(schema=Config, data=dump_config(defaults), defaults=Config())
+        return copy.deepcopy(defaults)
     try:
         return yaml_load_typed(schema=Config, data=yaml.safe_dump(data), defaults=defaults)
     except (RuntimeError, ValueError) as e:  # what the schema check could not foresee
@@ -105,8 +106,8 @@ def replace(config: Config, **changes: object) -> Config:
             nested = yaml_schema.merge(nested, yaml_schema.nest(dotted, yaml_schema.plain(value)))
         except yaml_schema.SchemaError as e:
             raise ConfigError(f"invalid configuration: {e}") from None
-    base = yaml_load_typed(schema=Config, data=dump_config(config), defaults=Config())
-    return _load_typed(nested, base, "").validate()
+    # yaml_load_typed starts from a deep copy of its defaults, so ``config`` itself is never changed.
+    return _load_typed(nested, config, "").validate()
 
 
 def parse_override(item: str) -> tuple[str, object]:

@@ -6,6 +6,7 @@ import dataclasses
 import pytest
 
 from drake_vsadmit.config import (
+    CASES_DIR,
     N_FEATURES,
     Config,
     ConfigError,
@@ -103,6 +104,11 @@ def test_replace_is_a_validated_deep_copy():
     assert c.admittance.rho == 200.0
     d.ltasmc.phi[0] = 1.0
     assert c.ltasmc.phi[0] == 10.0
+    d.simulation.simulator.accuracy = 1.0  # a bound C++ struct is copied too
+    assert c.simulation.simulator.accuracy == 1e-4
+    for case in sorted(CASES_DIR.glob("*.yaml")):  # no change: the same configuration, field by field
+        loaded = load_config(case)
+        assert dump_config(replace(loaded)) == dump_config(loaded) == dump_config(load_config(case))
     with pytest.raises(ConfigError, match="admittance.rhoo"):
         replace(c, **{"admittance.rhoo": 1.0})
     with pytest.raises(ConfigError, match=r"admittance\.rho"):
