@@ -53,6 +53,25 @@ def vsadmit(*args: str) -> subprocess.Popen:
     )  # fmt: skip
 
 
+def vsadmit_on_cue(*args: str) -> tuple[subprocess.Popen, object]:
+    """``vsadmit ARGS`` in a process that imports the package and the command's modules first, then waits for a
+    line on its stdin: the returned ``go()`` starts the command.  A controller started so has no seconds of imports
+    between its cue and its first status (what the restart test checks begins there)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    code = ("import sys; import drake_vsadmit.running.lcm_cell, drake_vsadmit.running.lcm_control; "
+            "from drake_vsadmit.cli import main; sys.stdin.readline(); sys.exit(main(sys.argv[1:]))")  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-c", code, *args], cwd=ROOT, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+
+    def go() -> None:
+        process.stdin.write("go\n")
+        process.stdin.flush()  # (left open: communicate() closes it)
+
+    return process, go
+
+
 def finish(process: subprocess.Popen, timeout_s: float = 240.0) -> tuple[int, str]:
     _, err = process.communicate(timeout=timeout_s)
     return process.returncode, err
@@ -215,15 +234,18 @@ def test_a_restarted_controller_takes_over_without_a_force_spike(tmp_path):
     start of contact, with no spike."""
     url = bus_url()
     listener = StatusListener(url)
-    # 4 s: the cell still runs (2.9 s of its time, 29 s of wall) while the new process imports and builds.
-    common = ["--duration", "4.0", "--lcm-url", url, *EARLY_CONTACT, *STRETCHED]
+    # 2 s: cued at 1.1 s, the new process (its imports done before, vsadmit_on_cue) builds and takes its first
+    # status in well under 0.4 s of the cell's time (4 s of wall; 0.03 s measured at a load of 5 on 2 cores), and
+    # then has more than 0.5 s of contact to hold.
+    common = ["--duration", "2.0", "--lcm-url", url, *EARLY_CONTACT, *STRETCHED]
     cell = vsadmit("cell", *common, "--out", str(tmp_path / "cell"))
     first = vsadmit("control", *common, "--out", str(tmp_path / "control_1"))
+    second, go = vsadmit_on_cue("control", *common, "--out", str(tmp_path / "control_2"))
     assert listener.wait_for(1.0, timeout_s=240), "the cell did not reach t = 1.0 s"
     first.send_signal(signal.SIGKILL)
     first.wait()
     assert listener.wait_for(1.1, timeout_s=120)
-    second = vsadmit("control", *common, "--out", str(tmp_path / "control_2"))
+    go()
     (rc_second, err_second), (rc_cell, err_cell) = finish(second), finish(cell)
     assert (rc_cell, rc_second) == (0, 0), err_cell + err_second
     ts = load_timeseries(tmp_path / "cell")
