@@ -94,8 +94,15 @@ def fresh_venv(wheel, tmp_path_factory) -> Path:
     return _install(wheel, tmp_path_factory.mktemp("venv") / "venv")
 
 
-def _run_case(venv: Path, tmp_path: Path, name: str) -> tuple[dict, subprocess.CompletedProcess]:
-    """``vsadmit run`` of a short Case 1 from a folder outside the checkout: its metrics and the process."""
+@pytest.fixture(scope="module")
+def compiled_run(fresh_venv, tmp_path_factory) -> tuple[dict, subprocess.CompletedProcess, Path]:
+    """The short Case 1 of the compiled install (run once: both tests below read it)."""
+    return _run_case(fresh_venv, tmp_path_factory.mktemp("compiled"), "compiled")
+
+
+def _run_case(venv: Path, tmp_path: Path, name: str) -> tuple[dict, subprocess.CompletedProcess, Path]:
+    """``vsadmit run`` of a short Case 1 from a folder outside the checkout (``tmp_path/elsewhere-NAME``): its
+    metrics, the process and the run folder."""
     work = tmp_path / f"elsewhere-{name}"
     work.mkdir()
     out = tmp_path / f"run-{name}"
@@ -104,7 +111,7 @@ def _run_case(venv: Path, tmp_path: Path, name: str) -> tuple[dict, subprocess.C
         cwd=work,
         env=_clean_env(),
     )
-    return json.loads((out / "metrics.json").read_text()), proc
+    return json.loads((out / "metrics.json").read_text()), proc, out
 
 
 def test_wheel_holds_the_package_and_its_data(wheel):
@@ -121,11 +128,11 @@ def test_wheel_holds_the_package_and_its_data(wheel):
     assert [n for n in names if n.startswith("drake_vsadmit/model/_kernels.") and n.endswith(".so")], sorted(names)
 
 
-def test_wheel_install_runs_outside_the_checkout(fresh_venv, tmp_path):
-    metrics, proc = _run_case(fresh_venv, tmp_path, "compiled")
+def test_wheel_install_runs_outside_the_checkout(fresh_venv, compiled_run):
+    metrics, proc, out = compiled_run
     assert metrics["case"] == "case1"
     assert "compiled kernels" not in proc.stderr
-    work = tmp_path / "elsewhere-compiled"
+    work = out.parent / "elsewhere-compiled"
 
     where = _run(
         [
@@ -174,7 +181,7 @@ def test_unknown_resources_are_refused_clearly():
         case_path(42)
 
 
-def test_install_without_a_compiler_runs_on_the_references(fresh_venv, tmp_path):
+def test_install_without_a_compiler_runs_on_the_references(compiled_run, tmp_path):
     """``CC=false pip install .``: the build says the optional extension failed and goes on; the installed package
     runs a case on the numpy references, says so once, and gives the compiled install's metrics exactly."""
     wheel = _build_wheel(tmp_path / "wheel", env=os.environ | {"CC": "false"})
@@ -182,16 +189,15 @@ def test_install_without_a_compiler_runs_on_the_references(fresh_venv, tmp_path)
     assert "drake_vsadmit/model/reference_kernels.py" in names
     assert not [n for n in names if n.endswith(".so")], names
     venv = _install(wheel, tmp_path / "venv")
-    metrics, proc = _run_case(venv, tmp_path, "reference")
+    metrics, proc, reference = _run_case(venv, tmp_path, "reference")
     notice = [line for line in proc.stderr.splitlines() if "compiled kernels cannot be loaded" in line]
     assert len(notice) == 1 and "numpy references" in notice[0], proc.stderr
-    compiled, _ = _run_case(fresh_venv, tmp_path, "compiled")
+    compiled, _, compiled_out = compiled_run
     timing = ("wall_time_s", "realtime_factor")  # how long the runs took, the one thing that may differ
     assert {k: v for k, v in metrics.items() if k not in timing} == {
         k: v for k, v in compiled.items() if k not in timing
     }
-    reference, compiled = (tmp_path / f"run-{name}" / "timeseries.npz" for name in ("reference", "compiled"))
-    with np.load(reference) as a, np.load(compiled) as b:
+    with np.load(reference / "timeseries.npz") as a, np.load(compiled_out / "timeseries.npz") as b:
         assert a.files == b.files
         for key in a.files:
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
