@@ -110,7 +110,7 @@ def test_compare_runs_every_controller_of_a_case(tmp_path, capsys):
 
 def test_paper_writes_the_report_and_can_rerender_it_without_simulating(tmp_path):
     report = tmp_path / "docs" / "results.md"
-    args = ["paper", "--duration", "0.2", "--seeds", "1", "--out", str(tmp_path / "res"), "--report", str(report),
+    args = ["paper", "--duration", "0.05", "--seeds", "1", "--out", str(tmp_path / "res"), "--report", str(report),
             "--no-plot", "--workers", "2"]  # fmt: skip
     assert cli.main(args) == 0
     text = report.read_text()
