@@ -24,12 +24,13 @@ NOTEBOOKS_DIR = ROOT / "notebooks"
 KERNEL_NAME = "vsadmit-test-python"
 
 #: notebook -> (VSADMIT_NOTEBOOK_DURATION or None, minimum number of PNG figures it must display).
-#: 04 runs 3.5 s so that its runs cross the contact and force command at t = 3 s.
+#: 04 runs 3.2 s so that its runs cross the contact and the force command at t = 3 s (0.2 s of it: the force
+#: panels from 2.5 s show the step and the response); 02 and 03 run 0.2 s (200 samples a signal to draw).
 NOTEBOOKS = {
     "01_system_diagram.ipynb": (None, 0),
-    "02_case1.ipynb": ("0.5", 4),
-    "03_compare_controllers.ipynb": ("0.5", 6),
-    "04_what_if.ipynb": ("3.5", 8),
+    "02_case1.ipynb": ("0.2", 4),
+    "03_compare_controllers.ipynb": ("0.2", 6),
+    "04_what_if.ipynb": ("3.2", 8),
 }
 
 
@@ -126,4 +127,4 @@ def test_notebook_executes(name, jupyter_env, monkeypatch, capsys):
         assert "running every controller" in text  # the short-run path: VSADMIT_RESULTS does not exist
         assert text.count("| metric |") == 3  # one comparison table per case
     if name.startswith("04"):
-        assert "7 runs of 3.5 s" in text
+        assert "7 runs of 3.2 s" in text
