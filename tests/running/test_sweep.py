@@ -286,11 +286,12 @@ def test_malformed_specs_are_refused_in_one_line(tmp_path, capsys):
     assert "--workers" in _message(capsys, ["sweep", dup, "--workers", "0"])
 
 
-#: 12 runs of 0.5 s: long enough to stop midway, short enough to finish in seconds.
+#: 12 runs of 0.2 s (about half a second each with the build): long enough to stop midway (9 runs on 2 workers
+#: after the third has finished), short enough to finish in seconds.
 LONGER = {
     "case": 1,
     "controllers": ["ltasmc"],
-    "duration_s": 0.5,
+    "duration_s": 0.2,
     "grid": {"admittance.rho": list(range(100, 1300, 100))},
 }
 
