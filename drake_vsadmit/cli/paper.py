@@ -113,10 +113,11 @@ def cmd_paper(args: argparse.Namespace) -> int:
             raise ConfigError(f"invalid {str(runs_file)!r}: it lists no runs; run `vsadmit paper --out {out}` again")
         seeds = 1 + max(o.spec.seed for o in outcomes)
         info = _read_run_info(out / "run_info.json")
-        command = f"{info['command']}` (report re-rendered from {runs_file} by `vsadmit paper --report-only"
+        command = info["command"]
         report_path = output_file(_report_path(args), "--report")
         with FolderLock(output_folder(out, "--out")):
-            report = write_results(outcomes, out, report_path, command, float(info["wall_time_s"]), seeds)
+            report = write_results(outcomes, out, report_path, command, float(info["wall_time_s"]), seeds,
+                                   rerendered_from=runs_file)
         print(f"rewrote {report} from {runs_file}")
         return 0
     output_folder(out, "--out")
