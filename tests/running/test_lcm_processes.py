@@ -12,12 +12,14 @@ their first sample (the controller's start-up torque reads only q and v); the ce
 Each test has its own bus ``udpm://239.255.x.y:port?ttl=0`` so that tests running at once do not cross.
 """
 
+import concurrent.futures
 import itertools
 import os
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -53,13 +55,16 @@ def vsadmit(*args: str) -> subprocess.Popen:
     )  # fmt: skip
 
 
-def vsadmit_on_cue(*args: str) -> tuple[subprocess.Popen, object]:
+def vsadmit_on_cue(*args: str) -> tuple[subprocess.Popen, Callable[[], None]]:
     """``vsadmit ARGS`` in a process that imports the package and the command's modules first, then waits for a
     line on its stdin: the returned ``go()`` starts the command.  A controller started so has no seconds of imports
     between its cue and its first status (what the restart test checks begins there)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    code = ("import sys; import drake_vsadmit.running.lcm_cell, drake_vsadmit.running.lcm_control; "
-            "from drake_vsadmit.cli import main; sys.stdin.readline(); sys.exit(main(sys.argv[1:]))")  # fmt: skip
+    # No cue (the test failed before it, and its stdin closed): the process ends without running the command.
+    code = (
+        "import sys; import drake_vsadmit.running.lcm_cell, drake_vsadmit.running.lcm_control; "
+        "from drake_vsadmit.cli import main; sys.exit(main(sys.argv[1:]) if sys.stdin.readline() else 0)"
+    )
     process = subprocess.Popen(
         [sys.executable, "-c", code, *args], cwd=ROOT, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True,
@@ -162,39 +167,6 @@ class StatusListener:
         return self.t_s >= t_s
 
 
-def test_cell_holds_the_arm_when_the_controller_is_killed_mid_contact(tmp_path):
-    """Real time, stretched tenfold (STRETCHED).  The controller is killed once the cell has simulated 1.0 s
-    (0.4 s into contact); the driver holds within lcm.command_expiry_s of the last command, the hold is logged,
-    and the contact force stays below 2 F_d.  Predicted: the hold takes away the pressing torque, so the force
-    falls towards what gravity compensation and damping leave (about 0 N); no spike."""
-    url = bus_url()
-    listener = StatusListener(url)
-    cell = vsadmit("cell", "--duration", "1.3", "--lcm-url", url, "--out", str(tmp_path / "cell"),
-                   *EARLY_CONTACT, *STRETCHED)  # fmt: skip
-    control = vsadmit("control", "--duration", "1.3", "--lcm-url", url, "--out", str(tmp_path / "control"),
-                      *EARLY_CONTACT, *STRETCHED)  # fmt: skip
-    assert listener.wait_for(1.0, timeout_s=240), "the cell did not reach t = 1.0 s"
-    control.send_signal(signal.SIGKILL)
-    control.wait()
-    rc_cell, err = finish(cell)
-    assert rc_cell == 0, err
-    ts = load_timeseries(tmp_path / "cell")
-    ticks = np.load(tmp_path / "cell" / "lcm_ticks.npz")
-    holding = ticks["holding"] > 0.5
-    killed = ts["t"] >= 1.0
-    assert holding[killed].any(), "the driver never held after the kill"
-    first_hold = np.argmax(holding & killed)
-    last_command = ticks["command_time_s"][first_hold - 1]
-    # Row k holds the driver's latch of t_k-1 (drake_vsadmit.running.signals): the hold was latched at the first
-    # tick at which the last command was older than the expiry, so at most one period after it expired.
-    latched_s = ts["t"][first_hold] - 1e-3
-    assert 0.05 < latched_s - last_command <= 0.05 + 1e-3 + 1e-9
-    assert np.all(holding[first_hold:]), "the hold lasts to the end (no controller came back)"
-    F_d = ts["F_d"].max()
-    assert ts["F_n"][(ts["t"] >= 0.9) & (ts["t"] < 1.0)].max() > 0.2 * F_d, "no contact before the kill"
-    assert ts["F_n"][killed].max() < 2.0 * F_d
-
-
 def test_lost_statuses_and_late_commands_are_counted_and_survived(tmp_path):
     """Stretched real time, 0.4 s: 10 % of the statuses lost, every command 2 ms late (faults: entries).
 
@@ -225,32 +197,93 @@ def test_lost_statuses_and_late_commands_are_counted_and_survived(tmp_path):
     assert np.all(age_ms[held] > 50.0) and held.mean() < 0.05  # the watchdog held exactly where it had to
 
 
-def test_a_restarted_controller_takes_over_without_a_force_spike(tmp_path):
-    """Stretched real time.  The controller is killed at 1.0 s (the driver holds from about 1.05 s) and a new one
-    started at about 1.1 s: it waits for a status, starts at the cell's time with its states from what it
-    measures (the start-up torque from q and v, the admittance model, the ADM and the gains at their initial
-    values), and takes over: the hold ends, and the contact force stays below 2 F_d.  Predicted: during the hold
-    the force falls towards 0; the new controller's force law then brings it back to F_d from there, as at the
-    start of contact, with no spike."""
+def _killed_mid_contact(out: Path) -> Path:
+    """The cell of a 1.3 s run whose controller is SIGKILLed once the cell has simulated 1.0 s."""
+    url = bus_url()
+    listener = StatusListener(url)
+    common = ["--duration", "1.3", "--lcm-url", url, *EARLY_CONTACT, *STRETCHED]
+    cell = vsadmit("cell", *common, "--out", str(out / "cell"))
+    control = vsadmit("control", *common, "--out", str(out / "control"))
+    assert listener.wait_for(1.0, timeout_s=240), "the cell did not reach t = 1.0 s"
+    control.send_signal(signal.SIGKILL)
+    control.wait()
+    rc_cell, err = finish(cell)
+    assert rc_cell == 0, err
+    return out / "cell"
+
+
+def _restarted(out: Path) -> Path:
+    """A 2 s run whose controller is SIGKILLed at 1.0 s and a new one started at 1.1 s; the folder of both runs."""
     url = bus_url()
     listener = StatusListener(url)
     # 2 s: cued at 1.1 s, the new process (its imports done before, vsadmit_on_cue) builds and takes its first
     # status in well under 0.4 s of the cell's time (4 s of wall; 0.03 s measured at a load of 5 on 2 cores), and
     # then has more than 0.5 s of contact to hold.
     common = ["--duration", "2.0", "--lcm-url", url, *EARLY_CONTACT, *STRETCHED]
-    cell = vsadmit("cell", *common, "--out", str(tmp_path / "cell"))
-    first = vsadmit("control", *common, "--out", str(tmp_path / "control_1"))
-    second, go = vsadmit_on_cue("control", *common, "--out", str(tmp_path / "control_2"))
-    assert listener.wait_for(1.0, timeout_s=240), "the cell did not reach t = 1.0 s"
-    first.send_signal(signal.SIGKILL)
-    first.wait()
-    assert listener.wait_for(1.1, timeout_s=120)
+    cell = vsadmit("cell", *common, "--out", str(out / "cell"))
+    first = vsadmit("control", *common, "--out", str(out / "control_1"))
+    second, go = vsadmit_on_cue("control", *common, "--out", str(out / "control_2"))
+    try:
+        assert listener.wait_for(1.0, timeout_s=240), "the cell did not reach t = 1.0 s"
+        first.send_signal(signal.SIGKILL)
+        first.wait()
+        assert listener.wait_for(1.1, timeout_s=120)
+    except AssertionError:
+        for process in (cell, first, second):
+            process.kill()
+        raise
     go()
     (rc_second, err_second), (rc_cell, err_cell) = finish(second), finish(cell)
     assert (rc_cell, rc_second) == (0, 0), err_cell + err_second
-    ts = load_timeseries(tmp_path / "cell")
-    holding = np.load(tmp_path / "cell" / "lcm_ticks.npz")["holding"] > 0.5
-    t_restart = load_timeseries(tmp_path / "control_2")["t"][0]
+    return out
+
+
+@pytest.fixture(scope="module")
+def killed_controllers(tmp_path_factory) -> dict[str, concurrent.futures.Future]:
+    """The two stretched runs whose controller is killed, side by side (each waits on the clock, not the CPU: 20 s
+    of wall time for both instead of 33 one after the other); each test takes its own (its failure is its own)."""
+    pool = concurrent.futures.ThreadPoolExecutor(max_workers=2)
+    futures = {"killed": pool.submit(_killed_mid_contact, tmp_path_factory.mktemp("killed")),
+               "restarted": pool.submit(_restarted, tmp_path_factory.mktemp("restarted"))}  # fmt: skip
+    pool.shutdown(wait=False)
+    yield futures
+    concurrent.futures.wait(futures.values())
+
+
+def test_cell_holds_the_arm_when_the_controller_is_killed_mid_contact(killed_controllers):
+    """Real time, stretched tenfold (STRETCHED).  The controller is killed once the cell has simulated 1.0 s
+    (0.4 s into contact); the driver holds within lcm.command_expiry_s of the last command, the hold is logged,
+    and the contact force stays below 2 F_d.  Predicted: the hold takes away the pressing torque, so the force
+    falls towards what gravity compensation and damping leave (about 0 N); no spike."""
+    folder = killed_controllers["killed"].result()
+    ts = load_timeseries(folder)
+    ticks = np.load(folder / "lcm_ticks.npz")
+    holding = ticks["holding"] > 0.5
+    killed = ts["t"] >= 1.0
+    assert holding[killed].any(), "the driver never held after the kill"
+    first_hold = np.argmax(holding & killed)
+    last_command = ticks["command_time_s"][first_hold - 1]
+    # Row k holds the driver's latch of t_k-1 (drake_vsadmit.running.signals): the hold was latched at the first
+    # tick at which the last command was older than the expiry, so at most one period after it expired.
+    latched_s = ts["t"][first_hold] - 1e-3
+    assert 0.05 < latched_s - last_command <= 0.05 + 1e-3 + 1e-9
+    assert np.all(holding[first_hold:]), "the hold lasts to the end (no controller came back)"
+    F_d = ts["F_d"].max()
+    assert ts["F_n"][(ts["t"] >= 0.9) & (ts["t"] < 1.0)].max() > 0.2 * F_d, "no contact before the kill"
+    assert ts["F_n"][killed].max() < 2.0 * F_d
+
+
+def test_a_restarted_controller_takes_over_without_a_force_spike(killed_controllers):
+    """Stretched real time.  The controller is killed at 1.0 s (the driver holds from about 1.05 s) and a new one
+    started at about 1.1 s: it waits for a status, starts at the cell's time with its states from what it
+    measures (the start-up torque from q and v, the admittance model, the ADM and the gains at their initial
+    values), and takes over: the hold ends, and the contact force stays below 2 F_d.  Predicted: during the hold
+    the force falls towards 0; the new controller's force law then brings it back to F_d from there, as at the
+    start of contact, with no spike."""
+    out = killed_controllers["restarted"].result()
+    ts = load_timeseries(out / "cell")
+    holding = np.load(out / "cell" / "lcm_ticks.npz")["holding"] > 0.5
+    t_restart = load_timeseries(out / "control_2")["t"][0]
     assert t_restart >= 1.1 - 1e-9
     assert holding[(ts["t"] > 1.0) & (ts["t"] < t_restart)].any(), "no hold between the kill and the restart"
     after = ts["t"] > t_restart + 0.01
