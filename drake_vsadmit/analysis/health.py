@@ -62,6 +62,45 @@ def before_run(config: Config, duration_s: float) -> list[HealthWarning]:
                     f"{name} = {period:g} s is longer than the run ({duration_s:g} s): the controller sees one sample",
                 )
             )
+    for name, period in (
+        ("control.period_s", config.control.period_s),
+        ("admittance.sample_period_s", config.admittance.sample_period_s),
+    ):
+        if period > duration_s:
+            out.append(
+                HealthWarning(
+                    "update_period_longer_than_run",
+                    f"{name} = {period:g} s is longer than the run ({duration_s:g} s): it updates once, at t = 0",
+                )
+            )
+    return out + _tare_warnings(config, duration_s)
+
+
+def _tare_warnings(config: Config, duration_s: float) -> list[HealthWarning]:
+    """A tare window that does not end within the run (no tare at all), or that reaches into the force phase
+    (it averages the contact force it should measure, and subtracts it from then on)."""
+    tare = config.force_sensor.tare_window_s
+    if not tare:
+        return []
+    start, duration = tare
+    end, force_start = start + duration, config.trajectory.force_start_s
+    out = []
+    if end > duration_s:
+        out.append(
+            HealthWarning(
+                "tare_after_run",
+                f"force_sensor.tare_window_s = {list(tare)} ends at {end:g} s, after the run ({duration_s:g} s): the "
+                "sensor never tares",
+            )
+        )
+    elif end > force_start:
+        out.append(
+            HealthWarning(
+                "tare_in_contact",
+                f"force_sensor.tare_window_s = {list(tare)} ends at {end:g} s, after the force command starts "
+                f"(trajectory.force_start_s = {force_start:g} s): it averages the contact force and subtracts it",
+            )
+        )
     return out
 
 

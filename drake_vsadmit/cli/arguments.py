@@ -55,6 +55,17 @@ WORKERS = number(int, 1, strict=False, maximum=MAX_WORKERS,
 #: An integer >= 0 (a seed).
 NATURAL = number(int, 0, strict=False)
 
+
+def path(text: str) -> str:
+    """An argparse type: a path that is not empty (nor only spaces).  ``Path("")`` is ``.``: an empty ``--out``
+    (an unset shell variable, ``--out "$OUT"``) would write into the current folder or the default one."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}; allowed: a non-empty path")
+    return text
+
+
+path.__name__ = "a non-empty path"
+
 #: What ``build_parser`` hands each subcommand's ``add_*_parser``: the subparsers of ``vsadmit`` and the parent
 #: parser of the flags every subcommand has (``--debug``).
 Subparsers = argparse._SubParsersAction  # noqa: SLF001 (argparse has no public name for it)

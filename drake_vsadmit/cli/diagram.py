@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drake_vsadmit.cli.arguments import Subparsers
+from drake_vsadmit.cli.arguments import Subparsers, path
 
 
 def add_diagram_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
@@ -19,7 +19,7 @@ def add_diagram_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None
         "diagrams/controller_<controller>.{dot,svg,png} (the controller block with its ports) from Drake's "
         "GetGraphvizString(). Rendering needs Graphviz's `dot` (Debian: apt-get install graphviz).",
     )
-    diagram.add_argument("--out", default="diagrams", help="output folder (default: diagrams)")
+    diagram.add_argument("--out", type=path, default="diagrams", help="output folder (default: diagrams)")
     diagram.add_argument("--dot-only", action="store_true", help="write only the .dot text (no Graphviz needed)")
     diagram.set_defaults(func=cmd_diagram)
 

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drake_vsadmit.cli.arguments import POSITIVE, Subparsers
+from drake_vsadmit.cli.arguments import POSITIVE, Subparsers, path
 from drake_vsadmit.config import CONTROLLERS, Config, resolve_config
 from drake_vsadmit.config.lcm import check_lcm_url
 from drake_vsadmit.files.lock import FolderLock
@@ -15,10 +15,12 @@ from drake_vsadmit.files.lock import FolderLock
 
 def _add_lcm_arguments(p: argparse.ArgumentParser, process: str) -> None:
     """The flags the two processes share."""
-    p.add_argument("--case", default="1", help="case number (cases/caseN.yaml) or a YAML path (default: 1)")
+    p.add_argument("--case", type=path, default="1", help="case number (cases/caseN.yaml) or a YAML path (default: 1)")
     p.add_argument("--controller", choices=list(CONTROLLERS), default=None, help="controller (default: the case's)")
     p.add_argument("--duration", type=POSITIVE, default=None, help="simulated time [s] (default: the case's, 20)")
-    p.add_argument("--out", default=None, help=f"output folder (default: results/lcm/<case>_<controller>_{process})")
+    p.add_argument(
+        "--out", type=path, default=None, help=f"output folder (default: results/lcm/<case>_<controller>_{process})"
+    )
     p.add_argument("--overwrite", action="store_true", help="replace the run in a non-empty --out folder")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override any configuration field")
     p.add_argument("--lcm-url", default=None, help="the LCM bus URL (default: the configuration's lcm.url)")

@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from drake_vsadmit.cli.arguments import POSITIVE, SEEDS, WORKERS, Subparsers
+from drake_vsadmit.cli.arguments import POSITIVE, SEEDS, WORKERS, Subparsers, path
 from drake_vsadmit.cli.outputs import output_file, output_folder
 from drake_vsadmit.config import ConfigError
 from drake_vsadmit.files.lock import FolderLock
@@ -23,11 +23,14 @@ def add_compare_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None
         description="Run every controller of case N (1: LTASMC, ASMC, PVFC; 2: LTASMC with and without ADM; "
         "3: LTASMC, ASMC, PVFC) and print our metrics next to the paper's values with the ratio.",
     )
-    compare.add_argument("--case", required=True, help="1, 2 or 3")
+    compare.add_argument("--case", type=path, required=True, help="1, 2 or 3")
     compare.add_argument("--seeds", type=SEEDS, default=1, help="seeds per controller (default 1)")
     compare.add_argument("--duration", type=POSITIVE, default=None, help="simulated time per run [s] (default 20)")
     compare.add_argument(
-        "--out", default="results/compare", help="output folder (default: results/compare; OUT/caseN/ per case)"
+        "--out",
+        type=path,
+        default="results/compare",
+        help="output folder (default: results/compare; OUT/caseN/ per case)",
     )
     compare.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
     compare.add_argument("--no-plot", action="store_true", help="skip the per-run figures")
@@ -74,9 +77,10 @@ def add_paper_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
     paper.add_argument(
         "--seeds", type=SEEDS, default=6, help="seeds per controller in Case 3 and Case 1 with noise (default 6)"
     )
-    paper.add_argument("--out", default="results", help="output folder (default: results)")
+    paper.add_argument("--out", type=path, default="results", help="output folder (default: results)")
     paper.add_argument(
         "--report",
+        type=path,
         default=None,
         help="report path (default: OUT/results.md; `make report` writes the committed docs/results.md)",
     )

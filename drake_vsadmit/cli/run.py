@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drake_vsadmit.cli.arguments import NATURAL, POSITIVE, Subparsers
+from drake_vsadmit.cli.arguments import NATURAL, POSITIVE, Subparsers, path
 from drake_vsadmit.cli.outputs import output_file
 from drake_vsadmit.config import CONTROLLERS, ConfigError, resolve_config
 from drake_vsadmit.files.lock import FolderLock
@@ -21,11 +21,13 @@ def add_run_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
         description="Simulate one case file (cases/caseN.yaml) and write DIR/metrics.json, "
         "DIR/timeseries.npz, DIR/config.yaml and PNG figures.",
     )
-    run.add_argument("--case", default="1", help="case number (cases/caseN.yaml) or a YAML path (default: 1)")
+    run.add_argument(
+        "--case", type=path, default="1", help="case number (cases/caseN.yaml) or a YAML path (default: 1)"
+    )
     run.add_argument(
         "--controller", choices=list(CONTROLLERS), default=None, help="controller (default: the case file's)"
     )
-    run.add_argument("--out", default=None, help="output folder (default: results/runs/<case>_<controller>)")
+    run.add_argument("--out", type=path, default=None, help="output folder (default: results/runs/<case>_<controller>)")
     run.add_argument(
         "--overwrite", action="store_true", help="replace the run in a non-empty --out folder (it is cleared first)"
     )
@@ -136,8 +138,8 @@ def add_replay_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
         "write a self-contained HTML page: arm, surface, the four features, the camera frustum, the tool path "
         "and the desired path. It opens offline in a browser.",
     )
-    replay.add_argument("dir", help="a run folder written by `vsadmit run` or `vsadmit paper`")
-    replay.add_argument("--html", default=None, help="output file (default: DIR/replay.html)")
+    replay.add_argument("dir", type=path, help="a run folder written by `vsadmit run` or `vsadmit paper`")
+    replay.add_argument("--html", type=path, default=None, help="output file (default: DIR/replay.html)")
     replay.add_argument("--fps", type=POSITIVE, default=30.0, help="frames per second of the recording (default 30)")
     replay.set_defaults(func=cmd_replay)
 

@@ -8,7 +8,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from drake_vsadmit.cli.arguments import WORKERS, Subparsers
+from drake_vsadmit.cli.arguments import WORKERS, Subparsers, path
 from drake_vsadmit.cli.exit_codes import EXIT_BAD_INPUT
 from drake_vsadmit.cli.outputs import output_file, output_folder
 from drake_vsadmit.config import ConfigError
@@ -27,8 +27,10 @@ def add_sweep_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
         "starts. Writes DIR/runs/<run_id>/ (config.yaml, metrics.json), DIR/summary.csv, DIR/figures/. Running the "
         "same command again skips the finished runs and reruns failed or missing ones.",
     )
-    sweep.add_argument("spec", help="the sweep spec (YAML)")
-    sweep.add_argument("--out", default=None, metavar="DIR", help="output folder (default: results/sweeps/<spec name>)")
+    sweep.add_argument("spec", type=path, help="the sweep spec (YAML)")
+    sweep.add_argument(
+        "--out", type=path, default=None, metavar="DIR", help="output folder (default: results/sweeps/<spec name>)"
+    )
     where = sweep.add_mutually_exclusive_group()
     where.add_argument(
         "--workers", type=WORKERS, default=None, help="worker processes (default: all cores; 1: in this process)"
@@ -81,7 +83,7 @@ def add_sweep_plot_parser(sub: Subparsers, common: argparse.ArgumentParser) -> N
         "its 95 % interval over seeds) and, when two fields are swept, DIR/figures/heatmap_<metric>.png, from "
         "DIR/summary.csv and DIR/spec.yaml.",
     )
-    sweep_plot.add_argument("dir", help="a sweep folder written by `vsadmit sweep`")
+    sweep_plot.add_argument("dir", type=path, help="a sweep folder written by `vsadmit sweep`")
     sweep_plot.set_defaults(func=cmd_sweep_plot)
 
 
@@ -107,8 +109,8 @@ def add_studies_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None
         description="Run (or resume) the sweeps of studies/*.yaml into OUT/<spec>/ and write the report of what "
         "they show (tables, figures, paragraphs computed from the runs).",
     )
-    studies.add_argument("--out", default="results/studies", help="sweep folders (default: results/studies)")
-    studies.add_argument("--doc", default="docs/studies.md", help="the report (default: docs/studies.md)")
+    studies.add_argument("--out", type=path, default="results/studies", help="sweep folders (default: results/studies)")
+    studies.add_argument("--doc", type=path, default="docs/studies.md", help="the report (default: docs/studies.md)")
     studies.add_argument("--only", action="append", metavar="NAME", help="run only this study (repeatable)")
     studies.add_argument("--workers", type=WORKERS, default=None, help="worker processes (default: all cores)")
     studies.add_argument("--no-scaling", action="store_true", help="skip the runs-per-minute measurement")

@@ -67,6 +67,27 @@ def test_sensor_period_longer_than_the_run():
     assert "camera.sample_period_s = 2 s" in ws[0].message and "force_sensor" in ws[1].message
 
 
+def test_control_and_admittance_periods_longer_than_the_run():
+    config = replace(Config(), **{"control.period_s": 2.0, "admittance.sample_period_s": 3.0,
+                                  "camera.sample_period_s": 2.0})  # fmt: skip
+    ws = health.before_run(config, 1.0)
+    ws = [w for w in ws if w.code != "sensor_period_longer_than_run"]  # the camera's, as before
+    assert codes(ws) == ["update_period_longer_than_run"] * 2
+    assert ws[0].message.startswith("control.period_s = 2 s") and "admittance.sample_period_s = 3 s" in ws[1].message
+    assert health.before_run(config, 3.0) == []  # a period equal to the run still updates at t = 0 and at its end
+
+
+@pytest.mark.parametrize(
+    "window, duration_s, expected",
+    [([2.5, 0.4], 20.0, []), ([2.5, 0.4], 2.9, []),  # ends with the run: tared at its last sample
+     ([2.5, 0.4], 2.8, ["tare_after_run"]), ([5.0, 1.0], 0.05, ["tare_after_run"]),
+     ([2.5, 1.0], 20.0, ["tare_in_contact"]), ([], 0.05, [])],  # fmt: skip
+)
+def test_tare_windows_that_never_tare_or_tare_the_contact(window, duration_s, expected):
+    config = replace(Config(), **{"force_sensor.tare_window_s": window})
+    assert codes(health.before_run(config, duration_s)) == expected
+
+
 def test_pixel_noise_with_the_rendered_camera():
     config = replace(Config(), **{"camera.mode": "rendered", "camera.pixel_noise_std_px": 0.025})
     assert codes(health.before_run(config, 1.0)) == ["pixel_noise_not_applied"]

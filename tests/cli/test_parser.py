@@ -67,3 +67,18 @@ def test_parser_errors_are_one_line_with_exit_code_2(capsys):
         parser.parse_args(["--n", "0"])
     assert info.value.code == 2
     assert capsys.readouterr().err == "p: argument --n: '0'; allowed: an integer >= 1\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["run", "--out", ""], ["run", "--case", " "], ["replay", ""], ["replay", "x", "--html", ""],
+     ["compare", "--case", "1", "--out", ""], ["paper", "--out", ""], ["paper", "--report", ""], ["sweep", ""],
+     ["sweep", "s.yaml", "--out", ""], ["sweep-plot", ""], ["studies", "--out", ""], ["studies", "--doc", ""],
+     ["diagram", "--out", ""], ["cell", "--out", ""], ["control", "--case", ""]],  # fmt: skip
+)
+def test_an_empty_path_is_refused_not_read_as_the_current_folder(argv, capsys):
+    """Path("") is ".": `--out "$OUT"` with OUT unset wrote a run into the default folder, a paper into the
+    current one."""
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith("allowed: a non-empty path"), err

@@ -145,6 +145,10 @@ def test_top_level_fields_are_refused_in_one_line(field, value, message):
         ({"camera.sample_period_s": 1e-9}, "camera.sample_period_s = 1e-09; allowed: at most 1,000,000 samples"),
         ({"force_sensor.sample_period_s": 1e-7}, "a period >= 2e-05 s"),  # 20 s / 1e6
         ({"admittance.sample_period_s": 1e-9}, "admittance.sample_period_s = 1e-09"),
+        # 5e5 frames, within the sample limit, but each a 0.5 ms event nobody reads: minutes for a 0.05 s run
+        ({"camera.sample_period_s": 1e-7, "simulation.duration_s": 0.05},
+         "camera.sample_period_s = 1e-07; allowed: a period >= control.period_s / 10 = 0.0001 s"),
+        ({"camera.sample_period_s": 9.9e-5}, "a period >= control.period_s / 10 = 0.0001 s"),
     ],
 )
 def test_sizes_that_cannot_run_are_refused_naming_the_limit(changes, message):
@@ -160,6 +164,8 @@ def test_the_size_limits_leave_the_studies_and_long_runs_alone():
 
     replace(Config(), **{"camera.latency_s": 0.066, "camera.sample_period_s": 0.0333333})  # the latency study
     replace(Config(), **{"simulation.duration_s": 1000.0})  # exactly 10**6 ticks at 1 kHz
+    replace(Config(), **{"camera.sample_period_s": 1e-4})  # 10 frames per control tick
+    replace(Config(), **{"control.period_s": 2e-3})  # a slower controller keeps the 1 kHz camera
     replace(Config(), **{"camera.latency_s": 100.0, "simulation.duration_s": 200.0})  # exactly 10**5 frames
 
 
