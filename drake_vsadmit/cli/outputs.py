@@ -8,12 +8,19 @@ from pathlib import Path
 from drake_vsadmit.config import ConfigError
 
 
-def output_folder(path: Path, flag: str) -> Path:
-    """``path`` as an output folder: not a file, created if new, writable; ConfigError naming it otherwise."""
-    from drake_vsadmit.running.run_folder import check_writable  # noqa: PLC0415
+def output_folder(path: Path, flag: str, batch: bool = False) -> Path:
+    """``path`` as an output folder: not a file, created if new, writable; ConfigError naming it otherwise.
+    ``batch``: the folder of many runs (paper, compare, studies), so not the folder of one `vsadmit run`, whose
+    files it would mix its own among."""
+    from drake_vsadmit.running.run_folder import check_writable, is_run_folder  # noqa: PLC0415
 
     if path.exists() and not path.is_dir():
         raise ConfigError(f"invalid {flag} {str(path)!r}: it is a file; allowed: a folder (new or existing)")
+    if batch and path.is_dir() and is_run_folder(path):
+        raise ConfigError(
+            f"invalid {flag} {str(path)!r}: it is the folder of one `vsadmit run`; allowed: a new folder, or one "
+            "this command wrote before"
+        )
     return check_writable(path, flag)
 
 

@@ -51,8 +51,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         for c in CASE_CONTROLLERS[case]
     ]
     out = Path(args.out) / f"case{case}"
-    output_folder(Path(args.out), "--out")
-    with FolderLock(output_folder(out, "--out")):
+    output_folder(Path(args.out), "--out", batch=True)
+    with FolderLock(output_folder(out, "--out", batch=True)):
         print(f"vsadmit compare: {len(specs)} runs on {args.workers or 'all'} worker processes", flush=True)
         outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot)
         for o in outcomes:
@@ -119,15 +119,15 @@ def cmd_paper(args: argparse.Namespace) -> int:
         info = _read_run_info(out / "run_info.json")
         command = info["command"]
         report_path = output_file(_report_path(args), "--report")
-        with FolderLock(output_folder(out, "--out")):
+        with FolderLock(output_folder(out, "--out", batch=True)):
             report = write_results(outcomes, out, report_path, command, float(info["wall_time_s"]), seeds,
                                    rerendered_from=runs_file)
         print(f"rewrote {report} from {runs_file}")
         return 0
-    output_folder(out, "--out")
+    output_folder(out, "--out", batch=True)
     report_path = output_file(_report_path(args), "--report")
     specs = paper_runs(seeds=args.seeds, duration_s=args.duration)
-    with FolderLock(output_folder(out, "--out")):
+    with FolderLock(output_folder(out, "--out", batch=True)):
         print(f"vsadmit paper: {len(specs)} runs", flush=True)
         progress = lambda m: print(m, flush=True)  # noqa: E731
         outcomes = run_all(specs, out, workers=args.workers, plot=not args.no_plot, progress=progress)

@@ -139,7 +139,7 @@ def cmd_studies(args: argparse.Namespace) -> int:
     if args.doc_only:
         _has_study_results(out, STUDIES)
     else:
-        output_folder(out, "--out")
+        output_folder(out, "--out", batch=True)
     # One `vsadmit studies` writes a studies folder at a time (its sweeps lock their own folders inside it).
     with contextlib.nullcontext() if args.doc_only else FolderLock(out):
         runs = [] if args.doc_only else run_studies(out, names=args.only, workers=args.workers)

@@ -252,3 +252,23 @@ def test_an_import_a_signal_cut_short_is_reported_as_the_interruption(monkeypatc
     assert "ImportError: initialization failed" in capsys.readouterr().err
     assert cli.main(["boom", "--signal"]) == 130
     assert capsys.readouterr().err == "vsadmit boom: interrupted; what was computed is kept\n"
+
+
+@pytest.mark.parametrize("command", [["paper", "--duration", "0.01"], ["compare", "--case", "1", "--duration", "0.01"],
+                                     ["studies", "--only", "friction", "--doc", "s.md"]])  # fmt: skip
+def test_a_batch_into_the_folder_of_one_run_is_refused(tmp_path, monkeypatch, capsys, command):
+    """paper, compare and studies mix their folders and files among a `vsadmit run` folder's otherwise (the
+    paper suite ran into one, its runs.json beside the run's metrics.json)."""
+    from drake_vsadmit.running.run_folder import RUN_MARKER, RUN_MARKER_FILE
+
+    monkeypatch.chdir(tmp_path)
+    run = tmp_path / "one_run"
+    run.mkdir()
+    (run / RUN_MARKER_FILE).write_text(json.dumps(RUN_MARKER))
+    out = run
+    if command[0] == "compare":  # compare writes OUT/case1/: make that the run folder
+        out, run = tmp_path, run.rename(tmp_path / "case1")
+    assert cli.main([*command, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "it is the folder of one `vsadmit run`" in err[0], err
+    assert [p.name for p in run.iterdir()] == [RUN_MARKER_FILE]  # nothing written into it
