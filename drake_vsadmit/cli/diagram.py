@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from drake_vsadmit.cli.arguments import Subparsers, path
+from drake_vsadmit.cli.outputs import output_folder
 
 
 def add_diagram_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None:
@@ -27,6 +28,7 @@ def add_diagram_parser(sub: Subparsers, common: argparse.ArgumentParser) -> None
 def cmd_diagram(args: argparse.Namespace) -> int:
     from drake_vsadmit.reports.system_diagrams import GraphvizMissingError, write_diagrams  # noqa: PLC0415
 
+    output_folder(Path(args.out), "--out")  # a file or a read-only folder, named before anything is built
     try:
         written = write_diagrams(Path(args.out), dot_only=args.dot_only)
     except GraphvizMissingError as e:

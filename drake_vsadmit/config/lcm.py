@@ -3,6 +3,7 @@
 Used only by ``vsadmit cell`` and ``vsadmit control``; a one-process run (``vsadmit run``) ignores it.
 """
 
+import ipaddress
 from dataclasses import dataclass
 
 from drake_vsadmit.config.checks import nonnegative, positive, require
@@ -13,10 +14,25 @@ LCM_PROVIDERS = ("udpm", "mpudpm", "memq", "file", "tcpq")
 
 
 def check_lcm_url(name: str, url: str) -> None:
-    """ConfigError naming ``name`` unless ``url`` is of one of LCM_PROVIDERS."""
+    """ConfigError naming ``name`` unless ``url`` is of one of LCM_PROVIDERS, and for UDP multicast (udpm,
+    mpudpm) unless its address is an IPv4 multicast group and its port one of 1..65535: LCM takes any other
+    address without a word too (udpm://300.1.1.1:1 waited its start timeout, then blamed the other process)."""
     provider = url.split("://", 1)[0] if isinstance(url, str) and "://" in url else None
     allowed = f"an LCM URL, provider://address with a provider of {list(LCM_PROVIDERS)}"
     require(provider in LCM_PROVIDERS, name, url, allowed)
+    if provider not in ("udpm", "mpudpm"):
+        return
+    address = url.split("://", 1)[1].split("?", 1)[0]
+    if not address:  # LCM's default group and port
+        return
+    host, _, port = address.rpartition(":")
+    try:
+        group_ok = ipaddress.IPv4Address(host).is_multicast
+    except ValueError:
+        group_ok = False
+    port_ok = port.isdigit() and 1 <= int(port) <= 65535
+    require(group_ok and port_ok, name, url, f"{provider}://GROUP:PORT with GROUP an IPv4 multicast address "
+            "(224.0.0.0 to 239.255.255.255) and PORT in 1..65535, e.g. udpm://239.255.76.67:7667?ttl=0")  # fmt: skip
 
 
 @dataclass

@@ -125,5 +125,12 @@ def resolve_config(case: str | int, changes: dict[str, object] | None = None, ov
     """The configuration of a case (number, name or YAML path) with dotted-path changes and ``--set`` items."""
     config = load_config(case_path(case))
     all_changes = dict(changes or {})
-    all_changes.update(parse_override(item) for item in overrides)
+    for item in overrides:
+        key, value = parse_override(item)
+        if key in all_changes:  # which of two values was meant is a guess: refused, not the last one taken
+            raise ConfigError(
+                f"invalid --set {item!r}: {key} is already set (by a flag such as --rho, --duration, --seed or "
+                "--controller, or by an earlier --set); allowed: each field once"
+            )
+        all_changes[key] = value
     return replace(config, **all_changes) if all_changes else config

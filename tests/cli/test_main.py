@@ -272,3 +272,11 @@ def test_a_batch_into_the_folder_of_one_run_is_refused(tmp_path, monkeypatch, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "it is the folder of one `vsadmit run`" in err[0], err
     assert [p.name for p in run.iterdir()] == [RUN_MARKER_FILE]  # nothing written into it
+
+
+def test_diagram_into_a_file_is_named_like_every_other_output(tmp_path, capsys):
+    (tmp_path / "f").write_text("x")
+    assert cli.main(["diagram", "--dot-only", "--out", str(tmp_path / "f")]) == 2
+    assert capsys.readouterr().err == (
+        f"vsadmit diagram: invalid --out '{tmp_path / 'f'}': it is a file; allowed: a folder (new or existing)\n"
+    )

@@ -25,3 +25,21 @@ def test_defaults_are_valid_and_the_drivers_expiry():
 def test_bad_values_are_refused_by_name(field, value, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
         replace(Config(), **{field: value}).validate()
+
+
+@pytest.mark.parametrize(
+    "url, ok",
+    [("udpm://239.255.76.67:7667?ttl=0", True), ("udpm://", True), ("mpudpm://224.0.0.1:1", True),
+     ("memq://", True), ("udpm://300.1.1.1:1", False), ("udpm://10.0.0.5:7667", False),
+     ("udpm://239.255.76.67:0", False), ("udpm://239.255.76.67:70000", False), ("udpm://239.255.76.67", False),
+     ("udpm://host:7667", False)],  # fmt: skip
+)
+def test_a_udp_multicast_url_needs_a_multicast_group_and_a_port(url, ok):
+    """LCM itself accepts any of them and then hears nothing: the two processes waited their start timeout."""
+    from drake_vsadmit.config.lcm import check_lcm_url  # noqa: PLC0415
+
+    if ok:
+        check_lcm_url("--lcm-url", url)
+    else:
+        with pytest.raises(ConfigError, match=r"^invalid configuration: --lcm-url = .*; allowed: udpm://GROUP:PORT"):
+            check_lcm_url("--lcm-url", url)

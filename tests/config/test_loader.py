@@ -139,3 +139,16 @@ def test_friction_compensation_and_tare_from_yaml_and_set():
     assert config.force_sensor.tare_window_s == [2.5, 0.4]
     changed = replace(Config(), **{"control.friction_compensation": "measured_wrench"})
     assert changed.control.friction_compensation == "measured_wrench"
+
+
+@pytest.mark.parametrize(
+    "changes, overrides",
+    [({}, ["admittance.rho=1", "admittance.rho=300"]), ({"admittance.rho": 1.0}, ["admittance.rho=300"]),
+     ({"simulation.duration_s": 0.05}, ["simulation.duration_s=-1"])],  # fmt: skip
+)
+def test_a_field_set_twice_is_refused_not_the_last_taken(changes, overrides):
+    from drake_vsadmit.config.loader import resolve_config  # noqa: PLC0415
+
+    with pytest.raises(ConfigError, match=r"^invalid --set '.*': .* is already set .*; allowed: each field once$"):
+        resolve_config(1, changes, overrides)
+    assert resolve_config(1, {}, ["admittance.rho=300"]).admittance.rho == 300.0  # once is fine
