@@ -3,6 +3,8 @@ controllers share (control period, model error, camera-loss rule) and the actuat
 validates its own fields; the sections that depend on the arm or the camera are told the joint or feature count.
 """
 
+import math
+import sys
 from dataclasses import dataclass, field
 
 from drake_vsadmit.config.cell import N_FEATURES, repeated
@@ -133,6 +135,16 @@ class ControlConfig:
             f"one of {list(FRICTION_COMPENSATIONS)}",
         )
         positive("control.friction_observer_bandwidth_rad_per_s", self.friction_observer_bandwidth_rad_per_s)
+        # The low-pass moves x by (1 - e^{-ωT}) (y - x) a tick: below float64's relative rounding ε that step is
+        # lost in x and the estimate never moves (observer silently off), so ω T must exceed -ln(1 - ε) ≈ ε.
+        lowest = -math.log1p(-sys.float_info.epsilon) / self.period_s
+        require(
+            self.friction_observer_bandwidth_rad_per_s > lowest,
+            "control.friction_observer_bandwidth_rad_per_s",
+            self.friction_observer_bandwidth_rad_per_s,
+            f"a bandwidth > {lowest:.3g} rad/s (below it the low-pass's step per control.period_s = "
+            f"{self.period_s:g} s is under float64's rounding: the estimate never moves)",
+        )
 
 
 @dataclass

@@ -69,3 +69,21 @@ def test_friction_compensation_names_the_allowed_remedies():
         ControlConfig(friction_compensation="magic").validate(n_points=4)
     with pytest.raises(ConfigError, match=r"control\.friction_observer_bandwidth_rad_per_s = 0"):
         ControlConfig(friction_observer_bandwidth_rad_per_s=0).validate(n_points=4)
+
+
+def test_an_observer_bandwidth_below_float64_resolution_is_refused():
+    """At ω T < ε the low-pass's step is lost in its state: the observer would silently never move."""
+    import sys  # noqa: PLC0415
+
+    import numpy as np  # noqa: PLC0415
+
+    from drake_vsadmit.systems.friction_compensation import low_pass_step  # noqa: PLC0415
+
+    T, eps = 1e-3, sys.float_info.epsilon
+    x, y = np.array([1.0]), np.array([2.0])
+    assert low_pass_step(x, y, 0.5 * eps / T, T)[0] == 1.0  # the state does not move: the reading is lost
+    assert low_pass_step(x, y, 2.0 * eps / T, T)[0] > 1.0
+    ControlConfig(friction_observer_bandwidth_rad_per_s=2.0 * eps / T).validate(n_points=4)
+    for bandwidth in (0.5 * eps / T, 1e-300):
+        with pytest.raises(ConfigError, match=r"friction_observer_bandwidth_rad_per_s = .*; allowed: a bandwidth > 2"):
+            ControlConfig(friction_observer_bandwidth_rad_per_s=bandwidth).validate(n_points=4)
