@@ -56,8 +56,10 @@ def write_atomic(path: Path | str, write: Callable[[IO[bytes]], None]) -> Path:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(e, OSError) and e.filename is None:  # a failed write() (ENOSPC, EIO) names no file: name it
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from e
         raise
     return path
 
