@@ -41,8 +41,10 @@ MIN_REALTIME_RATE = 0.01
 MAX_FRAMES_IN_FLIGHT = 10**5
 
 #: The most camera frames per control tick: the controller reads one (the latest), the others are simulated for
-#: nothing, at about 0.5 ms each.  A camera up to 10 times faster than the control loop stays allowed.
+#: nothing, at about 0.5 ms each.  A camera up to 10 times faster than the control loop (or than the paper's
+#: 1 kHz camera, PAPER_CAMERA_PERIOD_S, for a slower loop) stays allowed.
 MAX_FRAMES_PER_TICK = 10
+PAPER_CAMERA_PERIOD_S = 1e-3
 
 #: Drake's integration schemes without an error estimate: they run fixed-step at max_step_size only.
 FIXED_STEP_SCHEMES = ("explicit_euler", "runge_kutta2", "semi_explicit_euler")
@@ -167,12 +169,13 @@ class Config:
         # A frame is read once per control tick (the latest delivered one); the others cost a discrete event each,
         # about 0.5 ms of simulation (measured: 0.05 s at camera.sample_period_s = 1e-5 took 6.5 s, 3.9 s at 1e-4),
         # and are never seen: at 1e-7 a 0.05 s run took minutes.
-        frames_per_tick = self.control.period_s / self.camera.sample_period_s
+        # (A slower controller keeps the paper's 1 kHz camera: its frames then are as many as in any run.)
+        shortest = min(self.control.period_s, PAPER_CAMERA_PERIOD_S) / MAX_FRAMES_PER_TICK
         require(
-            frames_per_tick <= MAX_FRAMES_PER_TICK,
+            self.camera.sample_period_s >= shortest,
             "camera.sample_period_s",
             self.camera.sample_period_s,
-            f"a period >= control.period_s / {MAX_FRAMES_PER_TICK} = {self.control.period_s / MAX_FRAMES_PER_TICK:g} s "
+            f"a period >= min(control.period_s, {PAPER_CAMERA_PERIOD_S:g} s) / {MAX_FRAMES_PER_TICK} = {shortest:g} s "
             f"(the controller reads one frame per tick; the others are never seen, and each costs about 0.5 ms)",
         )
         sim = self.simulation.simulator

@@ -147,8 +147,9 @@ def test_top_level_fields_are_refused_in_one_line(field, value, message):
         ({"admittance.sample_period_s": 1e-9}, "admittance.sample_period_s = 1e-09"),
         # 5e5 frames, within the sample limit, but each a 0.5 ms event nobody reads: minutes for a 0.05 s run
         ({"camera.sample_period_s": 1e-7, "simulation.duration_s": 0.05},
-         "camera.sample_period_s = 1e-07; allowed: a period >= control.period_s / 10 = 0.0001 s"),
-        ({"camera.sample_period_s": 9.9e-5}, "a period >= control.period_s / 10 = 0.0001 s"),
+         "camera.sample_period_s = 1e-07; allowed: a period >= min(control.period_s, 0.001 s) / 10 = 0.0001 s"),
+        ({"camera.sample_period_s": 9.9e-5}, "a period >= min(control.period_s, 0.001 s) / 10 = 0.0001 s"),
+        ({"camera.sample_period_s": 5e-6, "control.period_s": 1e-4, "simulation.duration_s": 1.0}, "/ 10 = 1e-05 s"),
     ],
 )
 def test_sizes_that_cannot_run_are_refused_naming_the_limit(changes, message):
@@ -166,6 +167,7 @@ def test_the_size_limits_leave_the_studies_and_long_runs_alone():
     replace(Config(), **{"simulation.duration_s": 1000.0})  # exactly 10**6 ticks at 1 kHz
     replace(Config(), **{"camera.sample_period_s": 1e-4})  # 10 frames per control tick
     replace(Config(), **{"control.period_s": 2e-3})  # a slower controller keeps the 1 kHz camera
+    replace(Config(), **{"control.period_s": 1.0, "camera.sample_period_s": 1e-4})  # and even a 10 kHz one
     replace(Config(), **{"camera.latency_s": 100.0, "simulation.duration_s": 200.0})  # exactly 10**5 frames
 
 
