@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from drake_vsadmit.cli.arguments import POSITIVE, Subparsers, path
-from drake_vsadmit.config import CONTROLLERS, Config, resolve_config
+from drake_vsadmit.config import CONTROLLERS, Config, ConfigError, resolve_config
 from drake_vsadmit.config.lcm import check_lcm_url
 from drake_vsadmit.files.lock import FolderLock
 
@@ -62,7 +62,15 @@ def _config(args: argparse.Namespace) -> Config:
         changes["simulation.duration_s"] = float(args.duration)
     if args.lcm_url is not None:
         check_lcm_url("--lcm-url", args.lcm_url)
-    return resolve_config(args.case, changes, args.set or [])
+    config = resolve_config(args.case, changes, args.set or [])
+    url, flag = (args.lcm_url, "--lcm-url") if args.lcm_url is not None else (config.lcm.url, "lcm.url")
+    if url.startswith("memq://"):  # LCM's in-memory bus joins the threads of one process: the two never meet
+        raise ConfigError(
+            f"invalid {flag} {url!r}: memq is a bus inside one process, and the cell and the controller are two "
+            "processes (each would wait lcm.start_timeout_s for the other, then blame it); allowed: a bus between "
+            "processes, e.g. udpm://239.255.76.67:7667?ttl=0"
+        )
+    return config
 
 
 def _out(args: argparse.Namespace, config: Config, process: str) -> Path:

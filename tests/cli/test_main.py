@@ -280,3 +280,12 @@ def test_diagram_into_a_file_is_named_like_every_other_output(tmp_path, capsys):
     assert capsys.readouterr().err == (
         f"vsadmit diagram: invalid --out '{tmp_path / 'f'}': it is a file; allowed: a folder (new or existing)\n"
     )
+
+
+@pytest.mark.parametrize("argv", [["cell", "--lcm-url", "memq://"], ["control", "--set", "lcm.url=memq://"]])
+def test_the_in_process_lcm_bus_is_refused_for_the_two_processes(argv, capsys):
+    """memq joins the threads of one process: `vsadmit cell` and `vsadmit control` on it each waited their start
+    timeout and then blamed the other ('no command from the controller within 30 s')."""
+    assert cli.main([*argv, "--duration", "0.01"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "memq is a bus inside one process" in err[0], err
