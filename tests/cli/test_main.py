@@ -62,21 +62,35 @@ def test_sigterm_keeps_a_failed_record_and_a_second_writer_is_refused(tmp_path):
     assert not (out / LOCK_FILE).exists()  # released on the way out
 
 
+def _catches_sigterm(pid: int) -> bool:
+    """Whether the process catches SIGTERM: vsadmit's main (signals_held) is the first to, so from then on the
+    process runs our code; before it, the interpreter starts (its site module), which no code of ours can guard."""
+    status = Path(f"/proc/{pid}/status").read_text()
+    caught = int(next(line for line in status.splitlines() if line.startswith("SigCgt:")).split()[1], 16)
+    return bool(caught & (1 << (signal.SIGTERM - 1)))
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").is_file(), reason="reads the signal mask in /proc")
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_while_the_command_starts_exits_130_with_one_line(tmp_path, signum):
-    """Ctrl-C (and SIGTERM) at several instants of a `vsadmit run`'s first two seconds (its imports, pydrake's
-    among them, then the diagram's build): always 130 and one line.  A KeyboardInterrupt inside an import used
-    to escape every handler, and CPython then killed the process by SIGINT itself (status -2); inside a compiled
-    module's initialisation it became 'ImportError: initialization failed' (exit 1), and one that passed through
-    pydrake's own initialisation made `python -m` kill itself by SIGINT at its end, after its 130.  (The first
-    0.1-0.2 s are the interpreter's own start, its site module, before any code of ours: not tried.)"""
+    """Ctrl-C (and SIGTERM) at several instants of a `vsadmit run`'s first two seconds in our code (its imports,
+    pydrake's among them, then the diagram's build): always 130 and one line.  A KeyboardInterrupt inside an
+    import used to escape every handler, and CPython then killed the process by SIGINT itself (status -2); inside
+    a compiled module's initialisation it became 'ImportError: initialization failed' (exit 1), and one that
+    passed through pydrake's own initialisation made `python -m` kill itself by SIGINT at its end, after its 130.
+    The delays count from the moment main holds the signals: before it the interpreter starts (0.1 s on an idle
+    machine, seconds on a loaded one), which no code of ours can guard."""
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         pytest.skip("started with SIGINT ignored (nohup, &): its children inherit that")
-    delays = (0.3, 0.8, 1.4, 2.0) if signum == signal.SIGINT else (0.6,)
+    delays = (0.0, 0.5, 1.1, 1.8) if signum == signal.SIGINT else (0.4,)
     for delay in delays:
         out = tmp_path / f"run_{delay}"
         proc = subprocess.Popen([*VSADMIT, "run", "--duration", "20", "--no-plot", "--out", str(out)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+        deadline = time.monotonic() + 120
+        while not _catches_sigterm(proc.pid) and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.005)
         time.sleep(delay)
         proc.send_signal(signum)
         _, err = proc.communicate(timeout=120)
