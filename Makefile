@@ -26,11 +26,15 @@ report: $(STAMP)
 studies: $(STAMP)
 	$(BIN)/vsadmit studies --out results/studies --doc docs/studies.md
 
-# The suite, then the regression runs again on the numpy references (the path of an install without a C compiler):
-# both must give the recorded signals.
+# The suite on two worker processes (pytest-xdist; a file's tests stay on one worker, so its module fixtures are
+# built once), then the two-process LCM tests alone (they run against the wall clock, so nothing else competes with
+# them for the cores), then the regression runs again on the numpy references (the path of an install without a C
+# compiler): both kernel paths must give the recorded signals.
+LCM_PROCESS_TESTS := tests/running/test_lcm_processes.py
 test: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --ignore=$(LCM_PROCESS_TESTS)
+	$(BIN)/python -m pytest -q $(LCM_PROCESS_TESTS)
 	DRAKE_VSADMIT_KERNELS=reference $(BIN)/python -m pytest -q tests/running/test_regression.py
 
 lint: $(STAMP)

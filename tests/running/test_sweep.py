@@ -260,7 +260,9 @@ def test_a_bad_spec_is_refused_before_any_run(tmp_path, capsys, change, run_set,
     assert fragment in message
     assert not out.exists()  # nothing written, nothing run
     if run_set is not None:  # the very message of `vsadmit run --set`
-        assert message == _message(capsys, [*RUN, "--set", run_set, "--out", str(tmp_path / "run")])
+        # A field is set once on a command line: a bad duration is given by --set alone, without RUN's --duration.
+        run = ["run", "--no-plot"] if run_set.startswith("simulation.duration_s=") else RUN
+        assert message == _message(capsys, [*run, "--set", run_set, "--out", str(tmp_path / "run")])
 
 
 def test_the_plan_accepts_the_rendered_camera_with_latency_and_faults_as_the_build_does():
