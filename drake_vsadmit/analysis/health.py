@@ -51,26 +51,17 @@ def before_run(config: Config, duration_s: float) -> list[HealthWarning]:
                 "(its noise is the detector's own error)",
             )
         )
-    for name, period in (
-        ("camera.sample_period_s", config.camera.sample_period_s),
-        ("force_sensor.sample_period_s", config.force_sensor.sample_period_s),
+    sensor, update = "the controller sees one sample", "it updates once, at t = 0"
+    for name, period, code, consequence in (
+        ("camera.sample_period_s", config.camera.sample_period_s, "sensor_period_longer_than_run", sensor),
+        ("force_sensor.sample_period_s", config.force_sensor.sample_period_s, "sensor_period_longer_than_run", sensor),
+        ("control.period_s", config.control.period_s, "update_period_longer_than_run", update),
+        ("admittance.sample_period_s", config.admittance.sample_period_s, "update_period_longer_than_run", update),
     ):
         if period > duration_s:
             out.append(
                 HealthWarning(
-                    "sensor_period_longer_than_run",
-                    f"{name} = {period:g} s is longer than the run ({duration_s:g} s): the controller sees one sample",
-                )
-            )
-    for name, period in (
-        ("control.period_s", config.control.period_s),
-        ("admittance.sample_period_s", config.admittance.sample_period_s),
-    ):
-        if period > duration_s:
-            out.append(
-                HealthWarning(
-                    "update_period_longer_than_run",
-                    f"{name} = {period:g} s is longer than the run ({duration_s:g} s): it updates once, at t = 0",
+                    code, f"{name} = {period:g} s is longer than the run ({duration_s:g} s): {consequence}"
                 )
             )
     return out + _tare_warnings(config, duration_s)
