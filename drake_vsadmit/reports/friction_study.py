@@ -17,24 +17,15 @@ from pathlib import Path
 from drake_vsadmit.analysis.friction_prediction import FrictionLoop, friction_loop
 from drake_vsadmit.config import CONTROLLERS, FRICTION_COMPENSATIONS, case_path, load_config, replace
 from drake_vsadmit.files.atomic import write_atomic
+from drake_vsadmit.reports.study_analyses import Rows
+from drake_vsadmit.reports.study_analyses import as_number as _num
+from drake_vsadmit.reports.study_analyses import controller_label as _label
 
-Rows = list[dict[str, str]]
 FINE, CASE1, CASE3 = "friction_fine", "friction_remedies_case1", "friction_remedies_case3"
 MU = "surface.friction"
 MODE = "control.friction_compensation"
 #: The polisher's goal for measured_wrench at μ = 0.5, Case 1: rms tangential error and rms force error.
 GOAL_TANGENTIAL_M, GOAL_FORCE_N = 1e-4, 0.02
-
-
-def _num(text: object) -> float:
-    try:
-        return float(text)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _label(controller: str) -> str:
-    return CONTROLLERS[controller].label if controller in CONTROLLERS else controller
 
 
 def _controllers(rows: Rows) -> list[str]:

@@ -41,7 +41,7 @@ def as_number(text: object) -> float:
         return math.nan
 
 
-def _label(controller: str) -> str:
+def controller_label(controller: str) -> str:
     return CONTROLLERS[controller].label if controller in CONTROLLERS else controller
 
 
@@ -124,7 +124,7 @@ def analyze_camera(data: dict[str, Rows], fig_dir: Path) -> str:
         age_errors: list[float] = []
         for ci, c in enumerate(controllers):
             header = "| rate \\ latency | " + " | ".join(f"{1e3 * lat:g} ms" for lat in latencies) + " |"
-            lines = [f"*{_label(c)}*\n", header, "|---|" + "---|" * len(latencies)]
+            lines = [f"*{controller_label(c)}*\n", header, "|---|" + "---|" * len(latencies)]
             for period in periods:
                 cells = []
                 for lat in latencies:
@@ -152,7 +152,7 @@ def analyze_camera(data: dict[str, Rows], fig_dir: Path) -> str:
                 ax.plot([1e3 * lat for lat in latencies], means, "o-", label=f"{1 / period:.0f} Hz")
             ax.axhline(FORCE_ERROR_LIMIT_N, color="k", lw=0.8, ls="--")
             ax.set_yscale("log")
-            ax.set(title=_label(c), xlabel="latency [ms]", ylabel="max |F − F_d| [N]")
+            ax.set(title=controller_label(c), xlabel="latency [ms]", ylabel="max |F − F_d| [N]")
             ax.legend(fontsize=8)
         fig.suptitle(f"{config.case}: force error against camera latency, one line per camera rate")
         fig.tight_layout()
@@ -162,11 +162,11 @@ def analyze_camera(data: dict[str, Rows], fig_dir: Path) -> str:
         for c in controllers:
             bad = failing.get(c, [])
             where = ", ".join(bad) if bad else "none of the combinations"
-            sentences.append(f"{_label(c)} fails at {where}")
+            sentences.append(f"{controller_label(c)} fails at {where}")
         text = "; ".join(sentences) + "."
         if lag_ratios:
             ratio_text = "; ".join(
-                f"{_label(c)} {min(v):.2f}–{max(v):.2f}" for c, v in lag_ratios.items() if v
+                f"{controller_label(c)} {min(v):.2f}–{max(v):.2f}" for c, v in lag_ratios.items() if v
             )
             text += (
                 " Where a controller works, its rms tangential error divided by the kinematic lag the delay "
@@ -205,7 +205,8 @@ def _table(rows: Rows, field: str, values: list[float], labels: list[str], metri
         for key in metrics:
             m = METRICS[key]
             cells = [_cell(_summary(_select(rows, controller=c, **{field: v}), key), m.fmt) for v in values]
-            lines.append(f"| {_label(c)} | {md_cell(m.heading)} | " + " | ".join(md_cell(x) for x in cells) + " |")
+            row = " | ".join(md_cell(x) for x in cells)
+            lines.append(f"| {controller_label(c)} | {md_cell(m.heading)} | {row} |")
     return "\n".join(lines) + "\n"
 
 
@@ -222,7 +223,7 @@ def _lines_figure(rows: Rows, field: str, values: list[float], labels: list[str]
             mean = np.array([q.mean for q in s])
             low = np.array([q.low for q in s])
             high = np.array([q.high for q in s])
-            ax.plot(x, mean, "o-", label=_label(c))
+            ax.plot(x, mean, "o-", label=controller_label(c))
             if any(q.n > 1 for q in s):
                 ax.fill_between(x, low, high, alpha=0.2)
         ax.set_xticks(x, labels)
@@ -260,7 +261,8 @@ def analyze_stiffness(data: dict[str, Rows], fig_dir: Path) -> str:
         conv = [_summary(_select(rows, controller=c, **{field: v}), "force_convergence_time_s").mean for v in values]
         err = [_summary(_select(rows, controller=c, **{field: v}), "rms_force_error_N").mean for v in values]
         sentences.append(
-            f"{_label(c)}: force settling " + ", ".join(f"{t:.2f} s" if math.isfinite(t) else "never" for t in conv)
+            f"{controller_label(c)}: force settling "
+            + ", ".join(f"{t:.2f} s" if math.isfinite(t) else "never" for t in conv)
             + " and rms force error " + ", ".join(f"{e:.2g} N" for e in err)
         )
     return (
@@ -323,7 +325,7 @@ def _adm_failures(rows: Rows) -> str:
     items = []
     for r in failed:
         label = f"±{as_number(r['limit']):g} Nm" if math.isfinite(as_number(r["limit"])) else "no limit"
-        items.append(f"{_label(r['controller'])} at {label} {_failure_text(r)}")
+        items.append(f"{controller_label(r['controller'])} at {label} {_failure_text(r)}")
     return (
         "Failed: " + "; ".join(items) + f". Why: the ADM closes a PD on the saturation error (eqs. 27–28) whose "
         f"gains h₁ + h₂ = {h1 + h2:g} 1/s and h₁h₂ = {h1 * h2:g} 1/s² (h₁ = {h1:g}, h₂ = {h2:g}) replace the "
@@ -368,8 +370,8 @@ def analyze_noise(data: dict[str, Rows], fig_dir: Path) -> str:
     best_force, v_force = _best(rows, field, worst, "rms_force_error_N")
     best_tv, v_tv = _best(rows, field, worst, "torque_total_variation_Nm_per_s")
     return (
-        f"At ×{worst / base:.0f} the paper's noise the smallest rms force error is {_label(best_force)}'s "
-        f"({v_force:.2g} N) and the least chattering (torque total variation) {_label(best_tv)}'s "
+        f"At ×{worst / base:.0f} the paper's noise the smallest rms force error is {controller_label(best_force)}'s "
+        f"({v_force:.2g} N) and the least chattering (torque total variation) {controller_label(best_tv)}'s "
         f"({v_tv:.3g} Nm/s).\n\n" + table + "\n" + figure_ref(fig, fig_dir.parent, "noise")
     )
 
@@ -395,6 +397,7 @@ def analyze_pixels(data: dict[str, Rows], fig_dir: Path) -> str:
                         s = _summary(_select(rows, controller=c, **{"camera.mode": mode,
                                                                     "camera.sample_period_s": p}), key)
                         cells.append(_cell(s, METRICS[key].fmt))
-                lines.append(f"| {_label(c)} | | {md_cell(METRICS[key].heading)} | " + " | ".join(cells) + " |")
+                heading = md_cell(METRICS[key].heading)
+                lines.append(f"| {controller_label(c)} | | {heading} | " + " | ".join(cells) + " |")
         parts.append("\n".join(lines) + "\n")
     return "\n".join(parts)
